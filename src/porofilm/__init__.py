@@ -1,0 +1,3 @@
+"""porofilm: porous scaffolds that steer biofilm growth."""
+
+__version__ = "0.1.0"
