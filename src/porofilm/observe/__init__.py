@@ -1,0 +1,1 @@
+"""Observables of a run and the files they are written to."""

@@ -1,0 +1,1 @@
+"""The individual-based biofilm simulator (NUFEB v1 model, numba kernels)."""

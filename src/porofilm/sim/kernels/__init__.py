@@ -1,0 +1,1 @@
+"""Numba kernels: pure functions on arrays, no I/O and no Python objects."""

@@ -1,0 +1,139 @@
+"""Cell lists and Verlet neighbour lists (full, CSR layout) for spheres in a box.
+
+Axes x and y may be periodic (minimum image); z is always bounded by walls. A pair (i, j) is
+listed when its centre distance is below ``radius[i] + radius[j] + reach`` where ``reach`` is
+the interaction skin plus the Verlet skin (m). Particles are expected sorted by cell so that each
+cell's particles are contiguous; :func:`cell_keys` gives the key to sort by.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True)
+def cell_keys(positions, count, cell_size, n_cells):
+    """Linear cell index (x major, z minor) of each live particle; shape (count,) int64."""
+    keys = np.empty(count, dtype=np.int64)
+    for i in range(count):
+        c0 = int(positions[i, 0] / cell_size[0])
+        c1 = int(positions[i, 1] / cell_size[1])
+        c2 = int(positions[i, 2] / cell_size[2])
+        c0 = min(max(c0, 0), n_cells[0] - 1)
+        c1 = min(max(c1, 0), n_cells[1] - 1)
+        c2 = min(max(c2, 0), n_cells[2] - 1)
+        keys[i] = (c0 * n_cells[1] + c1) * n_cells[2] + c2
+    return keys
+
+
+@njit(cache=True)
+def cell_starts(sorted_keys, total_cells):
+    """CSR offsets: particles of cell c are rows starts[c]:starts[c+1]; shape (total_cells+1,)."""
+    starts = np.zeros(total_cells + 1, dtype=np.int64)
+    for i in range(sorted_keys.shape[0]):
+        starts[sorted_keys[i] + 1] += 1
+    for c in range(total_cells):
+        starts[c + 1] += starts[c]
+    return starts
+
+
+@njit(cache=True, inline="always")
+def _axis_neighbours(c, n, periodic, out):
+    """Distinct neighbouring cell indices of c along one axis; returns how many."""
+    k = 0
+    for dc in (-1, 0, 1):
+        cc = c + dc
+        if periodic:
+            cc = cc % n
+        elif cc < 0 or cc >= n:
+            continue
+        seen = False
+        for q in range(k):
+            if out[q] == cc:
+                seen = True
+        if not seen:
+            out[k] = cc
+            k += 1
+    return k
+
+
+@njit(cache=True, inline="always")
+def minimum_image(d, length, periodic):
+    """Shortest periodic image of a coordinate difference d along an axis of this length."""
+    if periodic:
+        if d > 0.5 * length:
+            d -= length
+        elif d < -0.5 * length:
+            d += length
+    return d
+
+
+@njit(cache=True, parallel=True)
+def _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, offsets, indices, fill):
+    count = keys.shape[0]
+    for i in prange(count):
+        key = keys[i]
+        c2 = key % n_cells[2]
+        c1 = (key // n_cells[2]) % n_cells[1]
+        c0 = key // (n_cells[2] * n_cells[1])
+        nx = np.empty(3, dtype=np.int64)
+        ny = np.empty(3, dtype=np.int64)
+        nz = np.empty(3, dtype=np.int64)
+        kx = _axis_neighbours(c0, n_cells[0], periodic[0], nx)
+        ky = _axis_neighbours(c1, n_cells[1], periodic[1], ny)
+        kz = _axis_neighbours(c2, n_cells[2], False, nz)
+        xi = positions[i, 0]
+        yi = positions[i, 1]
+        zi = positions[i, 2]
+        ri = radius[i]
+        found = 0
+        base = offsets[i] if fill else 0
+        for a in range(kx):
+            for b in range(ky):
+                for c in range(kz):
+                    cell = (nx[a] * n_cells[1] + ny[b]) * n_cells[2] + nz[c]
+                    for j in range(starts[cell], starts[cell + 1]):
+                        if j == i:
+                            continue
+                        dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
+                        dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
+                        dz = zi - positions[j, 2]
+                        cut = ri + radius[j] + reach
+                        if dx * dx + dy * dy + dz * dz < cut * cut:
+                            if fill:
+                                indices[base + found] = j
+                            found += 1
+        if not fill:
+            counts[i] = found
+
+
+def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach):
+    """Full neighbour list in CSR form: neighbours of i are indices[offsets[i]:offsets[i+1]].
+
+    positions (count, 3) m sorted by cell; radius (count,) m; keys (count,) sorted cell keys;
+    starts from :func:`cell_starts`; n_cells (3,) int64; box (3,) m; periodic (3,) bool.
+    Returns (offsets (count+1,) int64, indices (n_pairs,) int64). The order of each row is
+    fixed by the positions alone, so a rebuilt list sums forces in the same order.
+    """
+    count = keys.shape[0]
+    counts = np.zeros(count, dtype=np.int64)
+    offsets = np.zeros(count + 1, dtype=np.int64)
+    dummy = np.zeros(1, dtype=np.int64)
+    _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, offsets, dummy, False)
+    np.cumsum(counts, out=offsets[1:])
+    indices = np.empty(offsets[-1], dtype=np.int64)
+    _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, offsets, indices, True)
+    return offsets, indices
+
+
+@njit(cache=True, parallel=True)
+def max_displacement_sq(positions, reference, count, box, periodic):
+    """Largest squared displacement (m^2) of any live particle since ``reference`` was taken."""
+    worst = np.zeros(count)
+    for i in prange(count):
+        dx = minimum_image(positions[i, 0] - reference[i, 0], box[0], periodic[0])
+        dy = minimum_image(positions[i, 1] - reference[i, 1], box[1], periodic[1])
+        dz = positions[i, 2] - reference[i, 2]
+        worst[i] = dx * dx + dy * dy + dz * dz
+    return worst.max() if count > 0 else 0.0

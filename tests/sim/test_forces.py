@@ -1,0 +1,128 @@
+"""Two-particle forces against the formulas of SPEC section 5."""
+
+import math
+
+import numpy as np
+import pytest
+
+from porofilm.scenario import MechanicsParams
+from porofilm.sim.kernels import forces as fk
+from porofilm.sim.kernels import neighbors
+
+
+def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_mass=(0.0, 0.0),
+          species=(0, 0), v=((0, 0, 0), (0, 0, 0)), adhesion_reach=0.5e-6, ke=1e8):
+    positions = np.array([[10e-6, 10e-6, 10e-6], [10e-6 + distance, 10e-6, 10e-6]])
+    velocities = np.array(v, dtype=float)
+    radius = np.array(r)
+    outer = np.array(R if R is not None else r)
+    mass = np.array(m)
+    shell = np.array(eps_mass)
+    spec = np.array(species, dtype=np.int8)
+    offsets = np.array([0, 1, 2])
+    indices = np.array([1, 0])
+    forces = np.zeros((2, 3))
+    p = MechanicsParams()
+    fk.pair_forces(positions, velocities, radius, outer, mass, shell, spec, offsets, indices, 2,
+                   np.array([50e-6] * 3), np.array([True, True, False]), p.contact_stiffness_n_m,
+                   p.contact_damping_per_s, ke, adhesion_reach, forces)
+    return forces
+
+
+def test_hookean_contact_with_damping_matches_formula():
+    d = 0.9e-6
+    v = ((-2e-9, 0, 0), (1e-9, 0, 0))  # approaching along x
+    forces = _pair(d, v=v)
+    m_eff = 7.854e-17 / 2
+    v_n = (-2e-9 - 1e-9) * (-1.0)  # (v_i - v_j) . n_ij, n_ij = (x_i - x_j)/d = -x
+    expected = (1e-4 * (1e-6 - d) - m_eff * 1e-5 * v_n) * -1.0
+    assert forces[0, 0] == pytest.approx(expected, rel=1e-12)
+    assert forces[1, 0] == pytest.approx(-expected, rel=1e-12)
+    assert np.all(forces[:, 1:] == 0)
+
+
+def test_no_force_between_separated_cells_without_eps():
+    assert np.all(_pair(1.2e-6) == 0)
+
+
+def test_eps_adhesion_matches_formula_inside_range_only():
+    r = (0.5e-6, 0.5e-6)
+    R = (0.55e-6, 0.55e-6)
+    shell = (2e-17, 3e-17)
+    d = 1.3e-6  # R_i + R_j = 1.1 um < d < 2.2 um and d < r_i + r_j + 0.5 um
+    forces = _pair(d, r=r, R=R, eps_mass=shell)
+    expected = (shell[0] + shell[1]) * 1e8 * (d - 1.1e-6)  # attraction: i pulled towards +x
+    assert forces[0, 0] == pytest.approx(expected, rel=1e-12)
+    assert forces[1, 0] == pytest.approx(-expected, rel=1e-12)
+    # beyond the neighbour skin (NUFEB mode) nothing acts, with an unlimited reach it does
+    far = 1.6e-6
+    assert np.all(_pair(far, r=r, R=R, eps_mass=shell) == 0)
+    unlimited = _pair(far, r=r, R=R, eps_mass=shell, adhesion_reach=np.inf)
+    assert unlimited[0, 0] == pytest.approx((5e-17) * 1e8 * (far - 1.1e-6), rel=1e-12)
+    # an EPS particle binds with its own mass
+    eps_particle = _pair(d, r=r, R=R, m=(7.854e-17, 4e-17), eps_mass=(2e-17, 0.0), species=(0, 1))
+    assert eps_particle[0, 0] == pytest.approx((2e-17 + 4e-17) * 1e8 * (d - 1.1e-6), rel=1e-12)
+
+
+def test_wall_contact_and_anchoring():
+    positions = np.array([[5e-6, 5e-6, 0.4e-6], [5e-6, 5e-6, 3e-6]])
+    velocities = np.zeros((2, 3))
+    radius = np.array([0.5e-6, 0.5e-6])
+    outer = np.array([0.6e-6, 0.6e-6])
+    mass = np.array([7.854e-17, 7.854e-17])
+    shell = np.array([1e-17, 1e-17])
+    species = np.zeros(2, dtype=np.int8)
+    forces = np.zeros((2, 3))
+    shear = np.zeros((2, 2, 3))
+    p = MechanicsParams()
+    fk.wall_and_body_forces(positions, velocities, radius, outer, mass, shell, species, 2, 0.0, 50e-6,
+                            p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
+                            p.wall_friction, 10.0, True, p.anchor_stiffness, p.drag_kg_s, shear, forces)
+    # particle 0: wall overlap 0.1 um plus anchoring (d = 0.4 um <= sqrt(2) R)
+    expected = 2000 * 0.1e-6 + 50 * 1e-17 * (0.6e-6 - 0.4e-6)
+    assert forces[0, 2] == pytest.approx(expected, rel=1e-12)
+    # particle 1: too far from both walls
+    assert np.all(forces[1] == 0)
+
+
+def test_wall_tangential_spring_is_capped_by_coulomb_friction():
+    positions = np.array([[5e-6, 5e-6, 0.5e-6 - 1e-9]])
+    velocities = np.array([[1e-11, 0.0, 0.0]])
+    shear = np.zeros((1, 2, 3))
+    forces = np.zeros((1, 3))
+    p = MechanicsParams(drag_kg_s=0.0, anchor_stiffness=0.0, wall_damping_per_s=0.0)
+    args = (np.array([0.5e-6]), np.array([0.5e-6]), np.array([7.854e-17]), np.array([0.0]),
+            np.zeros(1, dtype=np.int8), 1, 0.0, 50e-6, p.wall_stiffness_n_m, p.wall_damping_per_s,
+            p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, 0.0, 0.0)
+    fk.wall_and_body_forces(positions, velocities, *args, shear, forces)
+    normal = 2000 * 1e-9
+    assert forces[0, 0] == pytest.approx(-p.wall_tangential_stiffness_n_m * 1e-10, rel=1e-12)
+    for _ in range(2000):
+        forces[:] = 0
+        fk.wall_and_body_forces(positions, velocities, *args, shear, forces)
+    assert forces[0, 0] == pytest.approx(-1.5 * normal, rel=1e-12)
+
+
+def test_neighbour_list_finds_exactly_the_pairs_in_range(rng=np.random.default_rng(4)):
+    n = 400
+    box = np.array([12e-6, 12e-6, 12e-6])
+    positions = rng.uniform(0, 1, (n, 3)) * box
+    radius = rng.uniform(0.3e-6, 0.7e-6, n)
+    periodic = np.array([True, False, False])
+    reach = 0.6e-6
+    cell = 2 * radius.max() + reach
+    n_cells = np.maximum(1, np.floor(box / cell)).astype(np.int64)
+    keys = neighbors.cell_keys(positions, n, box / n_cells, n_cells)
+    order = np.argsort(keys, kind="stable")
+    positions, radius, keys = positions[order], radius[order], keys[order]
+    starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
+    offsets, indices = neighbors.build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach)
+    delta = positions[:, None, :] - positions[None, :, :]
+    delta[..., 0] -= box[0] * np.round(delta[..., 0] / box[0])
+    distance = np.linalg.norm(delta, axis=-1)
+    expected = (distance < radius[:, None] + radius[None, :] + reach) & ~np.eye(n, dtype=bool)
+    found = np.zeros((n, n), dtype=bool)
+    for i in range(n):
+        found[i, indices[offsets[i]:offsets[i + 1]]] = True
+    assert (found == expected).all()
+    assert expected.sum() > n  # the test is not empty
