@@ -1,0 +1,24 @@
+"""Scaffold geometry: exact signed distance functions, metrics, voxel and mesh scaffolds, export."""
+
+from porofilm.geometry.base import NO_SCAFFOLD, Scaffold, ScaffoldKernelSpec, ScaffoldMetrics
+from porofilm.geometry.families import (
+    D_BAR_RANGE,
+    FAMILIES,
+    Lattice,
+    Membrane,
+    Spherepacking,
+    make_scaffold,
+)
+
+__all__ = [
+    "D_BAR_RANGE",
+    "FAMILIES",
+    "NO_SCAFFOLD",
+    "Lattice",
+    "Membrane",
+    "Scaffold",
+    "ScaffoldKernelSpec",
+    "ScaffoldMetrics",
+    "Spherepacking",
+    "make_scaffold",
+]
