@@ -26,8 +26,8 @@ set where horizontal lattice struts exist inside the material region (``zs_nonem
 when there is none). ``k_min``, ``k_max`` bound the layers of spheres (centres at
 ``z_mid + k a``) whose clipped ball is not empty. For code 4 the samples ``grid[i, j, k]``
 sit at ``grid_origin + (i, j, k) * grid_spacing``; a periodic axis wraps node n-1 onto node 0
-(the grid spans exactly one period); outside the grid on a non-periodic axis the point is far
-fluid.
+(the grid spans exactly one period); on a non-periodic axis the end values extend half a
+spacing beyond the end nodes, and farther out the point is far fluid.
 
 Every kernel is periodic in x and y with the period of its pattern (a divides the box).
 """
@@ -436,8 +436,13 @@ def _grid_axis(x, origin, spacing, n, periodic):
         if i1 == n:
             i1 = 0
         return i0, i1, f
-    if t < 0.0 or t > n - 1:
+    # the grid covers half a cell beyond its end nodes (cell-centred samples)
+    if t < -0.5 or t > n - 0.5:
         return -1, -1, 0.0
+    if t < 0.0:
+        t = 0.0
+    elif t > n - 1:
+        t = n - 1.0
     i0 = int(math.floor(t))
     if i0 >= n - 1:
         i0 = n - 2 if n > 1 else 0
