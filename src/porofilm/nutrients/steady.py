@@ -140,11 +140,22 @@ class FluidOperator:
             )
 
     def masked_jacobian(self, inactive: np.ndarray, extra_diagonal: np.ndarray) -> sp.csr_matrix:
-        """P_I (L + diag(extra)) P_I + P_A with the matrix's sparsity (unit-D, 1/m^2)."""
+        """P_I (L + diag(extra)) P_I + P_A diag(L) with the matrix's sparsity (unit D, 1/m^2).
+
+        Active rows keep L's diagonal (not 1) so that the system stays well scaled for AMG.
+        """
         keep = inactive.astype(np.float64)
         data = self.matrix.data * keep[self._entry_rows] * keep[self.matrix.indices]
-        data[self._diagonal_positions] += keep * extra_diagonal + (1.0 - keep)
+        data[self._diagonal_positions] += keep * extra_diagonal + (1.0 - keep) * self.diagonal
         return sp.csr_matrix((data, self.matrix.indices, self.matrix.indptr), shape=self.matrix.shape)
+
+
+def _uptake_factor(conc: np.ndarray, half_saturation: float) -> np.ndarray:
+    """f_K on c >= 0; for K = 0 the factor is 1 on c >= 0, so that a dry cell (c = 0) still
+    demands k and the complementarity system caps its uptake at the inflow."""
+    if half_saturation == 0.0:
+        return np.ones_like(conc)
+    return saturation(conc, half_saturation)
 
 
 def solve_nutrient(
@@ -160,32 +171,40 @@ def solve_nutrient(
     """Solve c >= 0, G(c) >= 0, c G(c) = 0 in place on ``conc`` (n_fluid,, kg/m^3).
 
     ``capacity`` k (n_fluid,, kg/m^3/s) is the uptake at saturation; D (m^2/s), bulk (kg/m^3).
+    Steps are damped by backtracking on ||min(d c, G(c))|| so that the Monod curvature near
+    c = 0 cannot make the iteration cycle.
     """
     matrix = operator.matrix
     supply = diffusion * bulk * operator.supply
-    supply_norm = np.linalg.norm(supply)
-    if supply_norm == 0.0:
-        supply_norm = 1.0
+    supply_norm = float(np.sqrt(np.sum(supply * supply))) or 1.0
     scale = diffusion * operator.diagonal
+
+    def gap_of(c):
+        return diffusion * (matrix @ c) - supply + capacity * _uptake_factor(c, half_saturation)
+
+    def merit(c, gap):
+        r = np.minimum(scale * c, gap)
+        return float(np.sqrt(np.sum(r * r))) / supply_norm
+
+    gap = gap_of(conc)
+    residual = merit(conc, gap)
     newton = 0
     linear = 0
-    while True:
-        gap = diffusion * (matrix @ conc) - supply + capacity * saturation(conc, half_saturation)
-        scaled = scale * conc
-        residual_vec = np.minimum(scaled, gap)
-        residual = float(np.linalg.norm(residual_vec) / supply_norm)
-        if residual < relative_residual or newton >= max_newton:
-            return NewtonOutcome(newton, linear, residual, residual < relative_residual)
-        active = scaled <= gap
+    while residual >= relative_residual and newton < max_newton:
+        active = scale * conc <= gap
         inactive = ~active
         step_active = np.where(active, -conc, 0.0)
         rhs = np.where(inactive, -gap - diffusion * (matrix @ step_active), step_active)
         extra = capacity * saturation_derivative(conc, half_saturation) / diffusion
         jacobian_unit = operator.masked_jacobian(inactive, extra)
-        rhs_unit = rhs / diffusion
-        rhs_norm = np.linalg.norm(rhs_unit)
+        rhs_unit = np.where(inactive, rhs / diffusion, operator.diagonal * step_active)
+        rhs_norm = float(np.sqrt(np.sum(rhs_unit * rhs_unit)))
         target = 0.1 * relative_residual * supply_norm / diffusion
-        eta = min(0.1, max(residual, target / rhs_norm if rhs_norm > 0 else 1.0))
+        floor_eta = target / rhs_norm if rhs_norm > 0 else 1.0
+        if half_saturation == 0.0:
+            eta = min(1e-2, floor_eta)  # the active-set step needs an accurate linear solve
+        else:
+            eta = min(0.1, max(residual, floor_eta))  # inexact Newton (Eisenstat-Walker-like)
         operator.ensure_hierarchy()
         hierarchy = operator.hierarchy
         hierarchy.levels[0].A = jacobian_unit
@@ -194,6 +213,26 @@ def solve_nutrient(
             rhs_unit, x0=np.zeros_like(rhs_unit), tol=eta, maxiter=500, accel="cg", residuals=history
         )
         linear += max(len(history) - 1, 0)
-        conc += step
-        np.maximum(conc, 0.0, out=conc)
         newton += 1
+        if half_saturation == 0.0:
+            # constant demand: a linear complementarity problem with an M-matrix, for which
+            # the undamped active-set step converges in finitely many steps
+            trial = conc + step
+            trial_gap = gap_of(trial)
+            trial_residual = merit(trial, trial_gap)
+        else:
+            fraction = 1.0
+            while True:
+                trial = np.maximum(conc + fraction * step, 0.0)
+                trial_gap = gap_of(trial)
+                trial_residual = merit(trial, trial_gap)
+                if trial_residual < (1.0 - 1e-4 * fraction) * residual or fraction < 1e-3:
+                    break
+                fraction *= 0.5
+        conc[...] = trial
+        gap = trial_gap
+        residual = trial_residual
+    # cells of the final dry set hold |c| <= residual / d: make them exactly dry
+    conc[scale * conc <= gap] = 0.0
+    np.maximum(conc, 0.0, out=conc)
+    return NewtonOutcome(newton, linear, residual, residual < relative_residual)
