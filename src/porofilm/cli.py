@@ -2,19 +2,110 @@
 
 from __future__ import annotations
 
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
 import typer
+
+from porofilm.errors import InputError, SimulationError
 
 app = typer.Typer(
     help="porofilm: design porous scaffolds that steer biofilm growth.",
     no_args_is_help=True,
     add_completion=False,
+    pretty_exceptions_enable=False,
 )
 
 
 @app.callback()
-def main() -> None:
+def root() -> None:
     """porofilm: design porous scaffolds that steer biofilm growth."""
 
 
-if __name__ == "__main__":
+def fail_on_input_error(error: InputError) -> None:
+    """Print the error and exit with code 2 (bad input)."""
+    typer.echo(f"error: {error}", err=True)
+    raise typer.Exit(code=2)
+
+
+@app.command()
+def simulate(
+    scenario: Annotated[str, typer.Option(help="named scenario or TOML file")] = "unconfined",
+    family: Annotated[Optional[str], typer.Option(help="membrane | lattice | spheres | unconfined")] = None,
+    n_unit: Annotated[Optional[int], typer.Option(help="unit cells per box side, 1..15")] = None,
+    d_bar: Annotated[Optional[float], typer.Option(help="the family's normalized size D")] = None,
+    scaffold: Annotated[Optional[Path], typer.Option(help="custom scaffold: .npy / .tif voxel image or .stl")] = None,
+    steps: Annotated[Optional[int], typer.Option(help="number of 10 s steps")] = None,
+    seed: Annotated[Optional[int], typer.Option(help="random seed")] = None,
+    nutrients: Annotated[Optional[str], typer.Option(help="nufeb | steady | uniform | linear")] = None,
+    inoculum: Annotated[Optional[int], typer.Option(help="number of initial cells")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="output directory")] = None,
+    resume: Annotated[Optional[Path], typer.Option(help="continue the interrupted run in this directory")] = None,
+) -> None:
+    """Run one biofilm simulation and write its outputs."""
+    from porofilm.runs import prepare, with_overrides
+    from porofilm.scenario import load_scenario
+    from porofilm.sim.simulation import Simulation
+
+    try:
+        if resume is not None:
+            if not (resume / "checkpoint.h5").exists():
+                raise InputError("resume", str(resume), "must be a run directory holding checkpoint.h5")
+            simulation = Simulation.resume(resume)
+            target = steps if steps is not None else simulation.scenario.steps
+        else:
+            base = load_scenario(scenario)
+            chosen = with_overrides(
+                base, steps=steps, seed=seed, family=family, n_unit=n_unit, d_bar=d_bar,
+                scaffold_file=str(scaffold) if scaffold else None, nutrient_mode=nutrients,
+                inoculum_count=inoculum,
+            )
+            out_dir = out or Path("runs") / chosen.name
+            if (out_dir / "checkpoint.h5").exists():
+                raise InputError("out", str(out_dir), "already holds a run: use --resume DIR or another --out")
+            simulation = prepare(chosen, out_dir)
+            target = chosen.steps
+    except InputError as error:
+        fail_on_input_error(error)
+    try:
+        summary = _run_with_progress(simulation, target)
+    except SimulationError as error:
+        typer.echo(f"simulation stopped: {error}", err=True)
+        raise typer.Exit(code=1)
+    typer.echo(json.dumps(summary.to_dict(), indent=2))
+
+
+def _run_with_progress(simulation, target: int):
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    columns = (
+        TextColumn("step {task.completed:>6.0f}/{task.total:.0f}"),
+        BarColumn(),
+        TextColumn("{task.fields[particles]:>8} particles"),
+        TextColumn("{task.fields[rate]:>6.2f} M particle-steps/s"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+    )
+    import time
+
+    started = time.perf_counter()
+    first_ps = simulation.particle_steps
+    with Progress(*columns, disable=not sys.stderr.isatty(), transient=False) as progress:
+        task = progress.add_task("run", total=target, completed=simulation.step, particles=simulation.state.count, rate=0.0)
+
+        def update(step: int, particles: int, particle_steps: int) -> None:
+            elapsed = max(time.perf_counter() - started, 1e-9)
+            progress.update(task, completed=step, particles=particles, rate=(particle_steps - first_ps) / elapsed / 1e6)
+
+        return simulation.run(until_step=target, progress=update)
+
+
+def main() -> None:
     app()
+
+
+if __name__ == "__main__":
+    main()

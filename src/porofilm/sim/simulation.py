@@ -106,7 +106,7 @@ class Simulation:
                 solid = scaffold.solid_mask(tuple(scenario.grid.shape), scenario.grid_spacing_m)
             nutrient_field = default_nutrient_field(scenario, solid)
         self.field = nutrient_field
-        self.mechanics = Mechanics(scenario, scaffold_kernel=self._scaffold_kernel(scaffold))
+        self.mechanics = Mechanics(scenario, scaffold_kernel=self._scaffold_kernel(scenario, scaffold))
         self.biology = Biology(scenario, nutrient_field)
         self.step = 0
         self.particle_steps = 0
@@ -124,12 +124,13 @@ class Simulation:
             )
 
     @staticmethod
-    def _scaffold_kernel(scaffold):
+    def _scaffold_kernel(scenario: Scenario, scaffold):
         if scaffold is None:
             return None
         from porofilm.sim.scaffold_contact import ScaffoldContact
 
-        return ScaffoldContact(scaffold)
+        mechanics = scenario.mechanics
+        return ScaffoldContact(scaffold, mechanics.wall_stiffness_n_m, mechanics.wall_damping_per_s)
 
     def _setup_mechanics(self) -> None:
         if self.mechanics.reference.shape[0] != self.state.count:
@@ -284,7 +285,7 @@ class Simulation:
         checkpoint = read_checkpoint(out_dir / CHECKPOINT_NAME)
         scenario = scenario_from_json(checkpoint.scenario_json)
         if scaffold is None:
-            from porofilm.geometry.build import scaffold_for
+            from porofilm.sim.setup import scaffold_for
 
             scaffold = scaffold_for(scenario)
         scaffold = scaffold or None

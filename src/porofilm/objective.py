@@ -1,0 +1,66 @@
+"""The design study's objective: a scaffold design -> one simulation -> N_bio (SPEC section 8)."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from porofilm.evaluation import EvaluationResult
+from porofilm.runs import run_scenario, with_overrides
+from porofilm.scenario import Scenario, load_scenario
+
+FAMILY_NAMES = ("membrane", "lattice", "spheres")
+
+
+@dataclass(frozen=True)
+class FamilyObjective:
+    """Picklable objective ``(params, seed) -> EvaluationResult`` for one scaffold family.
+
+    params: {"n_unit": int, "d_bar": float}. The run goes to
+    ``out_root/<family>_n<N>_d<D>_s<seed>``; a finished run there is read back and an interrupted
+    one resumed, so re-evaluating a design never repeats work. value = N_bio, the number of
+    particles whose centre lies in the objective region at the end.
+    """
+
+    family: str
+    out_root: str
+    base: Scenario
+
+    def run_dir(self, params: Mapping[str, float], seed: int) -> Path:
+        name = f"{self.family}_n{int(params['n_unit']):02d}_d{float(params['d_bar']):.6f}_s{seed}"
+        return Path(self.out_root) / name
+
+    def __call__(self, params: Mapping[str, float], seed: int) -> EvaluationResult:
+        scenario = with_overrides(
+            self.base, seed=int(seed), family=self.family, n_unit=int(params["n_unit"]), d_bar=float(params["d_bar"])
+        )
+        run_dir = self.run_dir(params, seed)
+        started = time.perf_counter()
+        summary = run_scenario(scenario, run_dir)
+        return EvaluationResult(
+            value=float(summary.n_bio),
+            info={
+                "run_dir": str(run_dir),
+                "n_het": summary.n_het,
+                "n_eps": summary.n_eps,
+                "steps": summary.steps,
+                "sim_wall_s": round(time.perf_counter() - started, 3),
+            },
+        )
+
+
+def family_objective(
+    family: str, *, steps: int | None, out_root: Path, scenario: Scenario | str | None = None
+) -> FamilyObjective:
+    """The objective of one family on the paper's box (or on ``scenario``), ``steps`` long."""
+    from porofilm.validation import check_choice
+
+    check_choice("family", family, FAMILY_NAMES)
+    base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario or family)
+    if steps is not None:
+        base = dataclasses.replace(base, steps=int(steps))
+    Path(out_root).mkdir(parents=True, exist_ok=True)
+    return FamilyObjective(family=family, out_root=str(out_root), base=base)

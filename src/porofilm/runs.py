@@ -1,0 +1,76 @@
+"""Running one scenario into a directory: fresh, resumed, or already finished."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+from porofilm.errors import InputError
+from porofilm.scenario import Scenario, ScaffoldSpec
+from porofilm.sim.setup import scaffold_for
+from porofilm.sim.simulation import CHECKPOINT_NAME, RunSummary, Simulation
+
+
+def with_overrides(
+    scenario: Scenario,
+    *,
+    steps: int | None = None,
+    seed: int | None = None,
+    family: str | None = None,
+    n_unit: int | None = None,
+    d_bar: float | None = None,
+    scaffold_file: str | None = None,
+    nutrient_mode: str | None = None,
+    inoculum_count: int | None = None,
+) -> Scenario:
+    """The scenario with command-line choices applied (each validated like the TOML field)."""
+    changes = {}
+    if steps is not None:
+        changes["steps"] = steps
+    if seed is not None:
+        changes["seed"] = seed
+    if family is not None or scaffold_file is not None:
+        if scaffold_file is not None:
+            changes["scaffold"] = ScaffoldSpec(family="file", file=scaffold_file)
+        elif family == "unconfined":
+            changes["scaffold"] = ScaffoldSpec(family="none")
+        else:
+            if n_unit is None or d_bar is None:
+                raise InputError("n_unit", n_unit, f"--n-unit and --d-bar are required with --family {family}")
+            changes["scaffold"] = ScaffoldSpec(family=family, n_unit=n_unit, d_bar=d_bar)
+            changes["name"] = family
+    if nutrient_mode is not None:
+        changes["nutrients"] = dataclasses.replace(scenario.nutrients, mode=nutrient_mode)
+    if inoculum_count is not None:
+        changes["inoculum"] = dataclasses.replace(scenario.inoculum, count=inoculum_count)
+    return dataclasses.replace(scenario, **changes) if changes else scenario
+
+
+def prepare(scenario: Scenario, out_dir: Path | None) -> Simulation:
+    """Validate everything (the scaffold too) before anything is written, then set up the run."""
+    return Simulation(scenario, out_dir=out_dir, scaffold=scaffold_for(scenario))
+
+
+def run_scenario(
+    scenario: Scenario,
+    out_dir: Path,
+    progress: Callable[[int, int, int], None] | None = None,
+) -> RunSummary:
+    """Run into ``out_dir``; resume from its checkpoint when one exists; reuse a finished run.
+
+    A finished run (summary.json for the same scenario and step count) is read back, not run again.
+    """
+    out_dir = Path(out_dir)
+    summary_path = out_dir / "summary.json"
+    if summary_path.exists() and (out_dir / CHECKPOINT_NAME).exists():
+        summary = json.loads(summary_path.read_text())
+        if summary.get("steps") == scenario.steps:
+            fields = {f.name for f in dataclasses.fields(RunSummary)}
+            return RunSummary(**{k: v for k, v in summary.items() if k in fields})
+    if (out_dir / CHECKPOINT_NAME).exists():
+        simulation = Simulation.resume(out_dir)
+    else:
+        simulation = prepare(scenario, out_dir)
+    return simulation.run(until_step=scenario.steps, progress=progress)

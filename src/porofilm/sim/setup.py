@@ -1,0 +1,40 @@
+"""From a scenario's scaffold table to a scaffold object."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from porofilm.errors import InputError
+from porofilm.scenario import Scenario
+
+
+def scaffold_for(scenario: Scenario):
+    """The scenario's scaffold (None for family "none").
+
+    Families use the box and the material region of the scenario; a file is a boolean .npy
+    voxel image (True = solid), a .tif/.tiff stack (non-zero = solid) or a closed .stl mesh (m).
+    """
+    spec = scenario.scaffold
+    if spec.family == "none":
+        return None
+    from porofilm.geometry import make_scaffold
+    from porofilm.geometry.custom import MeshScaffold, VoxelScaffold
+
+    if spec.family in ("membrane", "lattice", "spheres"):
+        return make_scaffold(
+            spec.family, spec.n_unit, spec.d_bar, box_m=scenario.box.lengths,
+            material_z_m=scenario.regions.material_z_m,
+        )
+    path = Path(spec.file)
+    if not path.exists():
+        raise InputError("scaffold.file", spec.file, "must be an existing .npy, .tif/.tiff or .stl file")
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        import numpy as np
+
+        return VoxelScaffold.from_array(np.load(path).astype(bool), spec.voxel_size_m)
+    if suffix in (".tif", ".tiff"):
+        return VoxelScaffold.from_tiff(path, spec.voxel_size_m)
+    if suffix == ".stl":
+        return MeshScaffold.from_stl(path, scenario.box.lengths, spec.voxel_size_m)
+    raise InputError("scaffold.file", spec.file, "must end in .npy, .tif, .tiff or .stl")
