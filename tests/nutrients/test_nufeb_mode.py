@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from porofilm.errors import InputError
 from porofilm.nutrients import NutrientGrid, NutrientParams, make_nutrient_field
 from porofilm.params import MonodParams
 
@@ -50,7 +51,7 @@ def reference_iteration(s, o, ghosts, het, present, grid, params, monod, sweeps)
 
 @pytest.fixture
 def small_case():
-    grid = NutrientGrid((3, 4, 5), 1.0e-6)
+    grid = NutrientGrid((3, 4, 5), 2.0e-6)
     rng = np.random.default_rng(7)
     het = np.where(rng.random(grid.shape) < 0.5, 80.0 * rng.random(grid.shape), 0.0)
     present = (het > 0) | (rng.random(grid.shape) < 0.2)
@@ -75,11 +76,17 @@ def test_reproduces_hand_iteration_to_round_off_across_two_steps(small_case):
                                    np.stack(ghosts)[:, 1:-1, 1:-1, [0, -1]], rtol=1e-13)
 
 
+def test_explicit_stability_limit_is_enforced():
+    grid = NutrientGrid((4, 4, 4), 50e-6 / 64)  # h^2/(6 D_O) = 4.4e-5 s < tau = 1e-4 s
+    with pytest.raises(InputError, match="nutrients.pseudo_time_step_s"):
+        make_nutrient_field(NutrientParams(mode="nufeb"), grid, MonodParams())
+
+
 def test_floor_replaces_non_positive_values(small_case):
     grid, het, present = small_case
-    params = NutrientParams(mode="nufeb", max_iterations=3, tolerance=1e-30, pseudo_time_step_s=50.0,
+    params = NutrientParams(mode="nufeb", max_iterations=3, tolerance=1e-30,
                             initial_substrate_kg_m3=1e-9)
-    field = make_nutrient_field(params, grid, MonodParams())
+    field = make_nutrient_field(params, grid, MonodParams(ks_substrate_kg_m3=0.0))
     field.update(het, present)
     assert field.substrate.min() == params.floor_kg_m3
 

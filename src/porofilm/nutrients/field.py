@@ -338,4 +338,10 @@ def make_nutrient_field(params: NutrientParams, grid: NutrientGrid, monod: Monod
                              f"must be a bool array of shape {grid.shape}")
         if params.mode == "steady" and params.solid_blocks and solid.all():
             raise InputError("nutrients.solid", "all solid", "must leave at least one fluid cell")
+    if params.mode == "nufeb":
+        # explicit 7-point diffusion is stable only for tau <= h^2 / (6 D)
+        limit = grid.spacing_m**2 / (6.0 * max(params.diffusion_m2_s))
+        if params.pseudo_time_step_s > limit:
+            raise InputError("nutrients.pseudo_time_step_s", params.pseudo_time_step_s,
+                             f"must be <= h^2/(6 D) = {limit:.3g} s on this grid (explicit stability)")
     return _FIELDS[params.mode](params, grid, monod, solid)
