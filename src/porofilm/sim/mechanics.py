@@ -27,9 +27,10 @@ class Mechanics:
         self.scaffold_kernel = scaffold_kernel
         self.adhesion_reach = params.neighbour_skin_m if params.adhesion_limited_to_skin else np.inf
         self.offsets = np.zeros(1, dtype=np.int64)
-        self.indices = np.zeros(0, dtype=np.int64)
+        self.indices = np.zeros(0, dtype=np.int32)
         self.reference = np.zeros((0, 3))
         self.builds = 0
+        self._widest = 28
 
     def interaction_reach(self, state: ParticleState) -> float:
         """Beyond r_i + r_j, the largest centre distance at which a pair can interact (m)."""
@@ -60,8 +61,10 @@ class Mechanics:
             keys = keys[order]
         starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
         self.offsets, self.indices = neighbors.build_neighbour_list(
-            positions[:n], state.radius[:n], keys, starts, n_cells, self.box, self.periodic, reach
+            positions[:n], state.radius[:n], keys, starts, n_cells, self.box, self.periodic, reach,
+            width_hint=self._widest + 4,
         )
+        self._widest = int(np.diff(self.offsets).max(initial=0))
         self.reference = positions[:n].copy()
         self.builds += 1
 

@@ -70,8 +70,9 @@ def minimum_image(d, length, periodic):
 
 
 @njit(cache=True, parallel=True)
-def _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, offsets, indices, fill):
+def _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, table):
     count = keys.shape[0]
+    width = table.shape[1]
     for i in prange(count):
         key = keys[i]
         c2 = key % n_cells[2]
@@ -86,44 +87,56 @@ def _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, 
         xi = positions[i, 0]
         yi = positions[i, 1]
         zi = positions[i, 2]
-        ri = radius[i]
+        ri = radius[i] + reach
         found = 0
-        base = offsets[i] if fill else 0
         for a in range(kx):
             for b in range(ky):
                 for c in range(kz):
                     cell = (nx[a] * n_cells[1] + ny[b]) * n_cells[2] + nz[c]
                     for j in range(starts[cell], starts[cell + 1]):
-                        if j == i:
-                            continue
                         dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
                         dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
                         dz = zi - positions[j, 2]
-                        cut = ri + radius[j] + reach
-                        if dx * dx + dy * dy + dz * dz < cut * cut:
-                            if fill:
-                                indices[base + found] = j
+                        cut = ri + radius[j]
+                        if dx * dx + dy * dy + dz * dz < cut * cut and j != i:
+                            if found < width:
+                                table[i, found] = j
                             found += 1
-        if not fill:
-            counts[i] = found
+        counts[i] = found
 
 
-def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach):
+@njit(cache=True, parallel=True)
+def _compress(table, counts, offsets, indices):
+    for i in prange(counts.shape[0]):
+        base = offsets[i]
+        for q in range(counts[i]):
+            indices[base + q] = table[i, q]
+
+
+def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach, width_hint=32):
     """Full neighbour list in CSR form: neighbours of i are indices[offsets[i]:offsets[i+1]].
 
     positions (count, 3) m sorted by cell; radius (count,) m; keys (count,) sorted cell keys;
     starts from :func:`cell_starts`; n_cells (3,) int64; box (3,) m; periodic (3,) bool.
-    Returns (offsets (count+1,) int64, indices (n_pairs,) int64). The order of each row is
-    fixed by the positions alone, so a rebuilt list sums forces in the same order.
+    Returns (offsets (count+1,) int64, indices (n_pairs,) int32). One pass over the cells fills a
+    table of ``width_hint`` columns (repeated wider if some particle has more neighbours). The
+    order of each row is fixed by the positions alone, so a rebuilt list sums forces in the same
+    order.
     """
     count = keys.shape[0]
     counts = np.zeros(count, dtype=np.int64)
+    width = max(int(width_hint), 1)
+    while True:
+        table = np.empty((count, width), dtype=np.int32)
+        _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, table)
+        widest = int(counts.max(initial=0))
+        if widest <= width:
+            break
+        width = widest + 8
     offsets = np.zeros(count + 1, dtype=np.int64)
-    dummy = np.zeros(1, dtype=np.int64)
-    _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, offsets, dummy, False)
     np.cumsum(counts, out=offsets[1:])
-    indices = np.empty(offsets[-1], dtype=np.int64)
-    _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, offsets, indices, True)
+    indices = np.empty(offsets[-1], dtype=np.int32)
+    _compress(table, counts, offsets, indices)
     return offsets, indices
 
 
