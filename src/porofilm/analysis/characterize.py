@@ -1,0 +1,85 @@
+"""Characterization sweeps: the objective along one design variable with the other fixed
+(Zhai & Yeo 2023, Figures 5 and 7: N_bio along N_unit at fixed D and along D at fixed N_unit).
+
+Each run is stored as a trial of a study of its own, with study user attributes
+``{"family", "objective_kind": "family", "kind": "characterization", "fixed", "sweep"}``, so
+that ``porofilm report`` finds the sweeps of a family in the same storage. Replicate ``r``
+(0-based) of every design runs with seed ``seed + r``: all designs share the same seeds, so
+that differences along the sweep are not seed noise.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+import traceback
+from collections.abc import Mapping, Sequence
+
+from porofilm.analysis.design_space import DESIGN_VARIABLES, check_design, family_bounds
+from porofilm.errors import InputError
+from porofilm.evaluation import Objective, as_evaluation_result
+from porofilm.validation import check_choice, check_int_range
+
+
+def characterization_designs(family: str, fixed: Mapping[str, float],
+                             sweep: tuple[str, Sequence[float]]) -> list[dict]:
+    """The designs of a sweep, validated: one dict {n_unit, d_bar} per sweep value."""
+    sweep_name, values = sweep
+    check_choice("sweep", sweep_name, DESIGN_VARIABLES)
+    if set(fixed) != set(DESIGN_VARIABLES) - {sweep_name}:
+        other = (set(DESIGN_VARIABLES) - {sweep_name}).pop()
+        raise InputError("fixed", dict(fixed), f"must fix exactly {other} when sweeping {sweep_name}")
+    if len(values) == 0:
+        raise InputError("sweep values", list(values), "must hold at least one value")
+    designs = []
+    for value in values:
+        design = {**fixed, sweep_name: value}
+        check_design(family, design["n_unit"], design["d_bar"])
+        designs.append({"n_unit": int(design["n_unit"]), "d_bar": float(design["d_bar"])})
+    return designs
+
+
+def characterize(objective: Objective, family: str, fixed: Mapping[str, float],
+                 sweep: tuple[str, Sequence[float]], storage: str, study_name: str,
+                 seed: int, replicates: int = 1):
+    """Run ``objective`` on every design of the sweep ``replicates`` times and store each run
+    as a trial (COMPLETE with its value, or FAIL with the error). Returns the optuna study."""
+    import optuna
+    from optuna.distributions import FloatDistribution, IntDistribution
+
+    check_int_range("replicates", replicates, 1, 10_000)
+    check_int_range("seed", seed, 0, 2**63 - 1)
+    designs = characterization_designs(family, fixed, sweep)
+    bounds = family_bounds(family)
+    distributions = {
+        "n_unit": IntDistribution(int(bounds.n_min), int(bounds.n_max)),
+        "d_bar": FloatDistribution(bounds.d_min, bounds.d_max),
+    }
+    study = optuna.create_study(storage=storage, study_name=study_name, direction="maximize",
+                                load_if_exists=True)
+    attrs = {"family": family, "objective_kind": "family", "kind": "characterization",
+             "fixed": {k: float(v) for k, v in fixed.items()}, "sweep": sweep[0],
+             "seed": seed, "direction": "maximize"}
+    for key, value in attrs.items():
+        study.set_user_attr(key, value)
+    host = socket.gethostname()
+    for design in designs:
+        for replicate in range(replicates):
+            run_seed = seed + replicate
+            start = time.perf_counter()
+            user_attrs = {"seed": run_seed, "replicate": replicate, "host": host}
+            try:
+                result = as_evaluation_result(objective(dict(design), run_seed))
+            except Exception as error:  # a failed run is recorded, not fatal to the sweep
+                user_attrs.update(wall_s=time.perf_counter() - start,
+                                  error=f"{type(error).__name__}: {error}",
+                                  traceback=traceback.format_exc(limit=5))
+                state, value = optuna.trial.TrialState.FAIL, None
+            else:
+                user_attrs.update({k: v for k, v in result.info.items()})
+                user_attrs["wall_s"] = time.perf_counter() - start
+                state, value = optuna.trial.TrialState.COMPLETE, float(result.value)
+            study.add_trial(optuna.trial.create_trial(
+                params=design, distributions=distributions, value=value, state=state,
+                user_attrs=user_attrs))
+    return study

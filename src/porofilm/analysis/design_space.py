@@ -1,0 +1,155 @@
+"""The design space of each scaffold family and target design regions inside it.
+
+Design variables (Zhai & Yeo 2023; SPEC section 8): ``n_unit``, the integer number of unit
+cells per box side in [1, 15], and ``d_bar``, the dimensionless pore or solid size whose
+range depends on the family. A *target region* is a rectangle of designs in which the paper
+expects good designs; the share of late samples inside it measures how well a study focused.
+
+Uniform expectation rule
+------------------------
+The paper compares the number of the last 100 samples inside a target region with the number
+"a uniform grid" would put there. Its two published values fix the rule: the expectation is
+the region's *area share of the continuous design rectangle* times the number of samples,
+
+    expected = count * (n_hi - n_lo) / (N_max - N_min) * (d_hi - d_lo) / (D_max - D_min),
+
+with ``n_unit`` measured as a continuous coordinate on [N_min, N_max] = [1, 15]. For the
+sphere family (N in [1, 10], D in [0.9, 1.2] of [0.5, 1.2]) this gives
+100 * 9/14 * 0.3/0.7 = 27.55, and for the lattice (N in [1, 10], D in [0.3, 0.5] of
+[0.1, 0.5]) 100 * 9/14 * 0.2/0.4 = 32.14, both as published. Counting integer designs
+(10 of 15 values) or the seed code's continuous [1, 16) domain before flooring (also 10/15)
+would give 28.57 and 33.33 instead, so neither is what the paper used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from porofilm.errors import InputError
+from porofilm.validation import check_choice, check_range
+
+FAMILIES: tuple[str, ...] = ("membrane", "lattice", "spheres")
+N_UNIT_BOUNDS: tuple[int, int] = (1, 15)
+D_BAR_BOUNDS: dict[str, tuple[float, float]] = {
+    "membrane": (0.1, 0.9),
+    "lattice": (0.1, 0.5),
+    "spheres": (0.5, 1.2),
+}
+DESIGN_VARIABLES: tuple[str, ...] = ("n_unit", "d_bar")
+
+
+@dataclass(frozen=True)
+class DesignBounds:
+    """The rectangle of admissible designs: n_unit in [n_min, n_max] (integer), d_bar in
+    [d_min, d_max] (dimensionless)."""
+
+    n_min: float
+    n_max: float
+    d_min: float
+    d_max: float
+
+    def __post_init__(self) -> None:
+        if not self.n_max > self.n_min:
+            raise InputError("bounds.n_max", self.n_max, f"must be > n_min = {self.n_min:g}")
+        if not self.d_max > self.d_min:
+            raise InputError("bounds.d_max", self.d_max, f"must be > d_min = {self.d_min:g}")
+
+    @property
+    def n_span(self) -> float:
+        return self.n_max - self.n_min
+
+    @property
+    def d_span(self) -> float:
+        return self.d_max - self.d_min
+
+
+def family_bounds(family: str) -> DesignBounds:
+    """Design bounds of a scaffold family (SPEC section 8)."""
+    check_choice("family", family, FAMILIES)
+    d_min, d_max = D_BAR_BOUNDS[family]
+    return DesignBounds(float(N_UNIT_BOUNDS[0]), float(N_UNIT_BOUNDS[1]), d_min, d_max)
+
+
+@dataclass(frozen=True)
+class TargetRegion:
+    """A rectangle of designs: floor(n_unit) in [n_lo, n_hi] and d_bar in [d_lo, d_hi]
+    (both closed intervals)."""
+
+    n_lo: float
+    n_hi: float
+    d_lo: float
+    d_hi: float
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.n_lo) and np.isfinite(self.n_hi) and self.n_hi > self.n_lo):
+            raise InputError("target.n_unit", (self.n_lo, self.n_hi), "must be lo:hi with hi > lo")
+        if not (np.isfinite(self.d_lo) and np.isfinite(self.d_hi) and self.d_hi > self.d_lo):
+            raise InputError("target.d_bar", (self.d_lo, self.d_hi), "must be lo:hi with hi > lo")
+
+    def contains(self, n_unit: np.ndarray, d_bar: np.ndarray) -> np.ndarray:
+        """Boolean mask, shape (n,), of the designs (integer n_unit, d_bar) inside the region."""
+        n_unit = np.asarray(n_unit, dtype=float)
+        d_bar = np.asarray(d_bar, dtype=float)
+        return (
+            (n_unit >= self.n_lo) & (n_unit <= self.n_hi) & (d_bar >= self.d_lo) & (d_bar <= self.d_hi)
+        )
+
+    def area_share(self, bounds: DesignBounds) -> float:
+        """Share of the continuous design rectangle covered by the region (module docstring)."""
+        n_width = min(self.n_hi, bounds.n_max) - max(self.n_lo, bounds.n_min)
+        d_width = min(self.d_hi, bounds.d_max) - max(self.d_lo, bounds.d_min)
+        if n_width <= 0 or d_width <= 0:
+            return 0.0
+        return (n_width / bounds.n_span) * (d_width / bounds.d_span)
+
+    def as_dict(self) -> dict[str, list[float]]:
+        return {"n_unit": [self.n_lo, self.n_hi], "d_bar": [self.d_lo, self.d_hi]}
+
+
+# SPEC section 9 for lattice and spheres. For the membrane the paper reports its optimum at
+# N 10-11 with the narrowest pores (D = 0.1) but names no target region; this one spans
+# N 8-13 around that optimum and the narrowest quarter of the D range, [0.1, 0.3].
+DEFAULT_TARGETS: dict[str, TargetRegion] = {
+    "membrane": TargetRegion(8, 13, 0.1, 0.3),
+    "lattice": TargetRegion(1, 10, 0.3, 0.5),
+    "spheres": TargetRegion(1, 10, 0.9, 1.2),
+}
+
+
+def default_target(family: str) -> TargetRegion:
+    """The default target region of a family (SPEC section 9; membrane: see DEFAULT_TARGETS)."""
+    check_choice("family", family, FAMILIES)
+    return DEFAULT_TARGETS[family]
+
+
+def parse_target(text: str) -> TargetRegion:
+    """Parse ``"n_unit=1:10,d_bar=0.9:1.2"`` into a TargetRegion."""
+    spans: dict[str, tuple[float, float]] = {}
+    for part in text.split(","):
+        name, sep, span = part.strip().partition("=")
+        if not sep:
+            raise InputError("target", text, "must read n_unit=LO:HI,d_bar=LO:HI")
+        check_choice("target variable", name.strip(), DESIGN_VARIABLES)
+        lo, colon, hi = span.partition(":")
+        try:
+            spans[name.strip()] = (float(lo), float(hi))
+        except ValueError:
+            raise InputError(f"target.{name.strip()}", span, "must be LO:HI with two numbers") from None
+        if not colon:
+            raise InputError(f"target.{name.strip()}", span, "must be LO:HI with two numbers")
+    missing = [v for v in DESIGN_VARIABLES if v not in spans]
+    if missing:
+        raise InputError("target", text, f"must give both n_unit and d_bar (missing {', '.join(missing)})")
+    return TargetRegion(*spans["n_unit"], *spans["d_bar"])
+
+
+def check_design(family: str, n_unit: int, d_bar: float) -> None:
+    """Raise InputError unless (n_unit, d_bar) is an admissible design of ``family``."""
+    bounds = family_bounds(family)
+    if isinstance(n_unit, bool) or float(n_unit) != int(n_unit) or not (
+        bounds.n_min <= n_unit <= bounds.n_max
+    ):
+        raise InputError("n_unit", n_unit, f"must be an integer in [{bounds.n_min:g}, {bounds.n_max:g}]")
+    check_range("d_bar", d_bar, bounds.d_min, bounds.d_max)

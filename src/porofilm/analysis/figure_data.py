@@ -1,0 +1,195 @@
+"""The numbers behind each figure of the report, computed apart from any drawing.
+
+Every function returns plain arrays and dicts (documented shapes); the functions in
+``porofilm.analysis.drawing`` only draw them. Figure numbers follow the report:
+1 design space, 2 sampling density, 3 histories, 4 target efficiency, 5 characterization,
+6 best designs against unconfined growth, 7 stored simulation outputs.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+
+import numpy as np
+
+from porofilm.analysis.design_space import DesignBounds, TargetRegion
+from porofilm.analysis.runs import RunOutput, particles_against_step, z_slice_counts
+from porofilm.analysis.statistics import replicate_summary, sampling_batches
+from porofilm.analysis.surface import DesignSurface, FittedSurface
+from porofilm.analysis.trace import StudyTrace
+from porofilm.validation import check_int_range
+
+
+@dataclass(frozen=True)
+class DesignSpaceData:
+    """Figure 1. normalized_mean: shape (n_n, n_d), posterior mean / mean sampled objective
+    on surface.n_values x surface.d_values; batches: (label, n_unit (m,), d_bar (m,))."""
+
+    study: str
+    surface: DesignSurface
+    mean_objective: float
+    normalized_mean: np.ndarray
+    batches: tuple[tuple[str, np.ndarray, np.ndarray], ...]
+    target: TargetRegion
+    bounds: DesignBounds
+
+
+def design_space_data(trace: StudyTrace, surface: FittedSurface, target: TargetRegion,
+                      d_points: int = 141) -> DesignSpaceData:
+    """Posterior mean normalized by the mean sampled objective (as the paper's map) and the
+    sampled designs split into batches (statistics.sampling_batches)."""
+    grid = surface.on_grid(d_points)
+    mean_objective = float(np.mean(trace.objective))
+    batches = []
+    for start, stop in sampling_batches(trace.size):
+        label = f"trials {start + 1}-{stop}"
+        batches.append((label, trace.n_unit[start:stop], trace.d_bar[start:stop]))
+    return DesignSpaceData(trace.name, grid, mean_objective, grid.mean / mean_objective,
+                           tuple(batches), target, trace.bounds)
+
+
+@dataclass(frozen=True)
+class DensityData:
+    """Figure 2. percent: shape (bins, bins) indexed [n bin, d bar bin], sums to 100;
+    n_edges over [N_min, N_max + 1) (the continuous domain floored to n_unit), d_edges over
+    [D_min, D_max]."""
+
+    study: str
+    n_edges: np.ndarray
+    d_edges: np.ndarray
+    percent: np.ndarray
+
+
+def sampling_density(trace: StudyTrace, bins: int = 20) -> DensityData:
+    """A bins x bins histogram of the sampled designs in percent of all samples. A design's
+    n position is its continuous value before flooring when known (imported traces), else
+    the centre n + 0.5 of the interval [n, n + 1) that floors to it."""
+    check_int_range("bins", bins, 1, 1000)
+    b = trace.bounds
+    n_edges = np.linspace(b.n_min, b.n_max + 1.0, bins + 1)
+    d_edges = np.linspace(b.d_min, b.d_max, bins + 1)
+    continuous = not np.array_equal(trace.n_unit_raw, trace.n_unit)
+    n_position = trace.n_unit_raw if continuous else trace.n_unit + 0.5
+    n_position = np.clip(n_position, b.n_min, np.nextafter(b.n_max + 1.0, -np.inf))
+    counts, _, _ = np.histogram2d(n_position, np.clip(trace.d_bar, b.d_min, b.d_max),
+                                  bins=[n_edges, d_edges])
+    return DensityData(trace.name, n_edges, d_edges, 100.0 * counts / max(trace.size, 1))
+
+
+def objective_histories(traces: list[StudyTrace]) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """Figure 3a. (study, iteration 1..n (n,), objective (n,)) per study."""
+    return [(t.name, np.arange(1, t.size + 1), t.objective) for t in traces]
+
+
+def objectives_by_acquisition(traces: list[StudyTrace]) -> dict[str, np.ndarray]:
+    """Figure 3b. acquisition -> all sampled objectives of the studies using it, per family
+    when several families are reported ("family / acquisition")."""
+    families = {t.family for t in traces}
+    groups: dict[str, list[np.ndarray]] = defaultdict(list)
+    for t in traces:
+        key = t.acquisition if len(families) == 1 else f"{t.family} / {t.acquisition}"
+        groups[key].append(t.objective)
+    return {k: np.concatenate(v) for k, v in groups.items()}
+
+
+def normalized_design_strip(trace: StudyTrace) -> np.ndarray:
+    """Figure 3c. shape (2, n): n_unit and d_bar scaled to [0, 1] by the design bounds,
+    per iteration."""
+    b = trace.bounds
+    return np.vstack([(trace.n_unit - b.n_min) / b.n_span, (trace.d_bar - b.d_min) / b.d_span])
+
+
+@dataclass(frozen=True)
+class SweepData:
+    """Figure 5. values: shape (k,) swept values; mean/std: shape (k,) over replicates;
+    points: (value, objective) of every run; gp_values/gp_mean: the study's GP surface
+    along the same line (None without a fitted surface)."""
+
+    study: str
+    sweep: str
+    fixed: dict
+    values: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    points: tuple[np.ndarray, np.ndarray]
+    gp_values: np.ndarray | None
+    gp_mean: np.ndarray | None
+
+
+def characterization_data(sweep_trace: StudyTrace, surface: FittedSurface | None) -> SweepData:
+    """Mean and spread of the simulated objective along the sweep and the GP along it."""
+    sweep = str(sweep_trace.attrs.get("sweep"))
+    fixed = dict(sweep_trace.attrs.get("fixed") or {})
+    along = sweep_trace.n_unit if sweep == "n_unit" else sweep_trace.d_bar
+    values = np.unique(along)
+    groups = [sweep_trace.objective[along == v] for v in values]
+    mean = np.array([g.mean() for g in groups])
+    std = np.array([g.std(ddof=1) if g.size > 1 else 0.0 for g in groups])
+    gp_values = gp_mean = None
+    if surface is not None:
+        b = surface.bounds
+        if sweep == "n_unit":
+            gp_values = np.arange(int(b.n_min), int(b.n_max) + 1, dtype=float)
+            gp_mean, _ = surface.predict(gp_values, np.full_like(gp_values, fixed["d_bar"]))
+        else:
+            gp_values = np.linspace(b.d_min, b.d_max, 141)
+            gp_mean, _ = surface.predict(np.full_like(gp_values, fixed["n_unit"]), gp_values)
+    return SweepData(sweep_trace.name, sweep, fixed, values, mean, std,
+                     (along, sweep_trace.objective), gp_values, gp_mean)
+
+
+def best_designs_table(traces: list[StudyTrace], reference_runs: list[RunOutput],
+                       reference_traces: list[StudyTrace] = ()) -> dict:
+    """Figure 6 / Table 1. Per family the best sampled design over all its studies, with
+    every run of that same design (replicates: seeds, mean, spread), against unconfined
+    growth (reference runs' n_bio and unconfined studies' objectives). improvement_percent
+    compares the best design's mean with the unconfined mean."""
+    by_family: dict[str, list[StudyTrace]] = defaultdict(list)
+    for t in traces:
+        if t.has_design:
+            by_family[t.family].append(t)
+    unconfined_values = [float(r.summary["n_bio"]) for r in reference_runs if "n_bio" in r.summary]
+    unconfined_seeds = [r.summary.get("seed") for r in reference_runs if "n_bio" in r.summary]
+    for t in reference_traces:
+        unconfined_values += [float(v) for v in t.objective]
+        unconfined_seeds += list(t.seeds)
+    unconfined = replicate_summary(unconfined_values, unconfined_seeds) if unconfined_values else None
+    rows = []
+    for family, studies in sorted(by_family.items()):
+        best_value, best_n, best_d = -np.inf, None, None
+        for t in studies:
+            i = t.best_index()
+            if t.objective[i] > best_value:
+                best_value, best_n, best_d = float(t.objective[i]), float(t.n_unit[i]), float(t.d_bar[i])
+        values, seeds = [], []
+        for t in studies:
+            same = (t.n_unit == best_n) & np.isclose(t.d_bar, best_d, rtol=0, atol=1e-9)
+            values += [float(v) for v in t.objective[same]]
+            seeds += [t.seeds[k] if t.seeds else None for k in np.flatnonzero(same)]
+        row = {"family": family, "n_unit": int(best_n), "d_bar": best_d, "best": best_value,
+               **{f"replicates_{k}": v for k, v in replicate_summary(values, seeds).items()}}
+        if unconfined is not None:
+            row["improvement_percent"] = (row["replicates_mean"] / unconfined["mean"] - 1) * 100
+        rows.append(row)
+    return {"rows": rows, "unconfined": unconfined}
+
+
+def particle_histories(runs: list[RunOutput]) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """Figure 7a. (label, step (k,), total particles (k,)) per run with a time series."""
+    out = []
+    for run in runs:
+        if run.timeseries is not None:
+            step, total = particles_against_step(run)
+            out.append((run.label, step, total))
+    return out
+
+
+def z_profiles(runs: list[RunOutput], step: int) -> list[tuple[str, int, np.ndarray, np.ndarray]]:
+    """Figure 7b. (label, recorded step, slice centres in m (100,), counts (100,)) per run."""
+    out = []
+    for run in runs:
+        if run.zprofile is not None:
+            chosen, centres, counts = z_slice_counts(run, step)
+            out.append((run.label, chosen, centres, counts))
+    return out

@@ -1,0 +1,170 @@
+"""The report page: one self-contained HTML file (images inlined, no network) that shows
+the statistics of stats.json as tables and every figure, with links to its PNG and PDF."""
+
+from __future__ import annotations
+
+import base64
+from html import escape
+from pathlib import Path
+
+SECTIONS = (
+    ("design", "Design space"),
+    ("history", "Sampling history"),
+    ("characterization", "Characterization"),
+    ("best", "Best designs against unconfined growth"),
+    ("runs", "Simulation outputs"),
+)
+
+CSS = """
+body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; color: #111;
+       line-height: 1.45; padding: 0 1em; }
+table { border-collapse: collapse; margin: 0.6em 0 1.4em; font-size: 0.92em; }
+th, td { border-bottom: 1px solid #bbb; padding: 0.25em 0.7em; text-align: right; }
+th:first-child, td:first-child { text-align: left; }
+figure { margin: 1.2em 0 2em; }
+figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.9em; color: #333; }
+.gallery img { max-width: 48%; margin: 0.3em; }
+"""
+
+# Sets data-images on <body> once every image has loaded, e.g. "ok 7/7"; a headless
+# browser's dumped DOM shows it.
+CHECK_SCRIPT = """
+window.addEventListener('load', function () {
+  var images = Array.prototype.slice.call(document.images);
+  var decoded = images.filter(function (img) { return img.complete && img.naturalWidth > 0; });
+  document.body.setAttribute('data-images',
+    (decoded.length === images.length ? 'ok ' : 'broken ') + decoded.length + '/' + images.length);
+});
+"""
+
+
+def _fmt(value, digits: int = 4) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, int):
+        return f"{value:,}"
+    if isinstance(value, float):
+        if value != 0 and (abs(value) >= 1e6 or abs(value) < 1e-3):
+            return f"{value:.{digits - 1}e}"
+        if abs(value) >= 1000:
+            return f"{value:,.1f}"
+        return f"{value:.{digits}g}"
+    if isinstance(value, list):
+        return ", ".join(_fmt(v, digits) for v in value)
+    return escape(str(value))
+
+
+def _table(headers: list[str], rows: list[list]) -> str:
+    head = "".join(f"<th>{escape(h)}</th>" for h in headers)
+    body = "".join("<tr>" + "".join(f"<td>{_fmt(v)}</td>" for v in row) + "</tr>" for row in rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _inline_png(path: Path) -> str:
+    return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def _study_tables(stats: dict) -> str:
+    parts = []
+    rows = []
+    for name, s in stats["studies"].items():
+        best = s.get("best_trial", {})
+        post = s.get("best_posterior_mean", {})
+        rows.append([name, s["family"], s["acquisition"], s["n_complete"], s["n_failed"], s["mean"],
+                     s["variance"], best.get("objective"), best.get("n_unit"), best.get("d_bar"),
+                     post.get("value"), post.get("n_unit"), post.get("d_bar")])
+    if rows:
+        parts.append("<h3>Studies</h3>" + _table(
+            ["study", "family", "acquisition", "complete", "failed", "mean N_bio",
+             "variance (ddof 1)", "best N_bio", "best N_unit", "best D", "best GP mean",
+             "at N_unit", "at D"], rows))
+    grid_rows = [[n, s["max_posterior_mean_grid"]["value"], s["max_posterior_mean_grid"]["n_unit"],
+                  s["max_posterior_mean_grid"]["d_bar"]]
+                 for n, s in stats["studies"].items() if "max_posterior_mean_grid" in s]
+    if grid_rows:
+        parts.append("<p>Highest GP posterior mean over the whole grid (may overshoot next to "
+                     "cliffs in the sampled objective):</p>"
+                     + _table(["study", "GP mean", "N_unit", "D"], grid_rows))
+    target_rows = [[n, s["target_region"]["n_unit"], s["target_region"]["d_bar"],
+                    s["target_region"]["window"], s["target_region"]["observed"],
+                    s["target_region"]["expected_uniform"], s["target_region"]["improvement_percent"]]
+                   for n, s in stats["studies"].items() if "target_region" in s]
+    if target_rows:
+        parts.append("<h3>Target-region efficiency</h3>" + _table(
+            ["study", "N_unit range", "D range", "last samples", "in region",
+             "uniform expectation", "improvement (%)"], target_rows))
+    if stats["comparisons"]:
+        parts.append("<h3>Studies compared</h3>" + _table(
+            ["study", "against", "variance higher (%)", "mean higher (%)", "best higher (%)"],
+            [[c["study"], c["reference"], c["variance_higher_percent"], c["mean_higher_percent"],
+              c["best_higher_percent"]] for c in stats["comparisons"]]))
+    return "".join(parts)
+
+
+def _best_table(stats: dict) -> str:
+    table = stats.get("best_designs") or {}
+    rows = [[r["family"], r["n_unit"], r["d_bar"], r["best"], r["replicates_mean"],
+             r["replicates_std"], r["replicates_n"], r["replicates_seeds"],
+             r.get("improvement_percent")] for r in table.get("rows", [])]
+    unconfined = table.get("unconfined")
+    if unconfined:
+        rows.append(["unconfined", None, None, None, unconfined["mean"], unconfined["std"],
+                     unconfined["n"], unconfined["seeds"], None])
+    if not rows:
+        return ""
+    return _table(["family", "N_unit", "D", "best N_bio", "mean", "std", "runs", "seeds",
+                   "vs unconfined (%)"], rows)
+
+
+def _characterization_table(stats: dict) -> str:
+    rows = [[c["study"], c["sweep"], ", ".join(f"{k} = {v:g}" for k, v in c["fixed"].items()),
+             c["values"], c["mean"], c["n_runs"], c["n_failed"]] for c in stats["characterization"]]
+    if not rows:
+        return ""
+    return _table(["study", "sweep", "fixed", "values", "mean N_bio", "runs", "failed"], rows)
+
+
+def _runs_table(stats: dict) -> str:
+    rows = [[r["label"], r["summary"].get("n_bio"), r["final_particles"], r["summary"].get("steps"),
+             r["summary"].get("wall_s")] for r in stats["runs"]]
+    if not rows:
+        return ""
+    return _table(["run", "N_bio", "total particles at end", "steps", "wall time (s)"], rows)
+
+
+def write_index(out: Path, stats: dict, figures: list[dict], run_images: list[dict]) -> Path:
+    """Write out/index.html; figures: dicts with id, title, caption, section, png, pdf."""
+    body = ["<h1>porofilm study report</h1>",
+            "<p>Every number on this page is in <a href='stats.json'>stats.json</a>; every figure "
+            "is also available as PNG and PDF.</p>", _study_tables(stats)]
+    extra = {"characterization": _characterization_table(stats), "best": _best_table(stats),
+             "runs": _runs_table(stats)}
+    for key, title in SECTIONS:
+        items = [f for f in figures if f["section"] == key]
+        content = extra.get(key, "")
+        gallery = [r for r in run_images] if key == "runs" else []
+        if not items and not content and not gallery:
+            continue
+        body.append(f"<h2>{escape(title)}</h2>{content}")
+        for f in items:
+            body.append(
+                f"<figure id='{escape(f['id'])}'><img alt='{escape(f['title'])}' "
+                f"src='{_inline_png(out / f['png'])}'><figcaption><b>{escape(f['title'])}.</b> "
+                f"{escape(f['caption'])} [<a href='{escape(f['png'])}'>PNG</a>, "
+                f"<a href='{escape(f['pdf'])}'>PDF</a>]</figcaption></figure>")
+        if gallery:
+            body.append("<div class='gallery'>" + "".join(
+                f"<figure><img alt='{escape(r['kind'])} step {r['step']}' "
+                f"src='{_inline_png(out / r['png'])}'><figcaption>{escape(r['run'])}: "
+                f"{escape(r['kind'])} at step {r['step']}</figcaption></figure>" for r in gallery)
+                + "</div>")
+    page = ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+            "<title>porofilm study report</title>"
+            f"<style>{CSS}</style><script>{CHECK_SCRIPT}</script></head><body>"
+            + "\n".join(body) + "</body></html>")
+    path = out / "index.html"
+    path.write_text(page, encoding="utf-8")
+    return path

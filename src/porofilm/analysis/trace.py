@@ -1,0 +1,199 @@
+"""A design study as plain arrays: read from an Optuna storage or an imported CSV trace.
+
+The study format (written by ``porofilm optimize``) keeps in the study's user attributes
+``family``, ``acquisition``, ``seed``, ``steps``, ``direction`` and ``objective_kind``; each
+trial has the parameters ``n_unit`` (int) and ``d_bar`` (float), the objective as its value
+and user attributes such as ``seed`` and ``run_dir``. Characterization studies carry
+``kind = "characterization"`` with ``fixed`` and ``sweep``.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from porofilm.analysis.design_space import FAMILIES, DesignBounds, family_bounds
+from porofilm.errors import InputError
+from porofilm.validation import check_choice
+
+TRACE_COLUMNS: dict[str, tuple[str, ...]] = {
+    "objective": ("objective", "n_bio", "value"),
+    "n_unit": ("n_unit", "n_unit_raw"),
+    "d_bar": ("d_bar",),
+}
+
+
+@dataclass(frozen=True)
+class StudyTrace:
+    """The completed trials of one study, in evaluation order.
+
+    objective: shape (n,), the sampled objective (N_bio, particles).
+    n_unit: shape (n,), integer unit cells per box side (floored when imported continuous).
+    n_unit_raw: shape (n,), the value before flooring (equal to n_unit for integer studies).
+    d_bar: shape (n,), dimensionless size.
+    seeds, run_dirs, trial_numbers: per completed trial (None where unknown).
+    n_failed: trials in state FAIL (not in the arrays).
+    """
+
+    name: str
+    family: str
+    acquisition: str
+    objective: np.ndarray
+    n_unit: np.ndarray
+    n_unit_raw: np.ndarray
+    d_bar: np.ndarray
+    bounds: DesignBounds | None
+    direction: str = "maximize"
+    seed: int | None = None
+    steps: int | None = None
+    kind: str = "optimization"
+    n_failed: int = 0
+    seeds: tuple[int | None, ...] = ()
+    run_dirs: tuple[str | None, ...] = ()
+    trial_numbers: tuple[int, ...] = ()
+    attrs: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        check_choice(f"{self.name}.direction", self.direction, ("maximize", "minimize"))
+        n = len(self.objective)
+        for label in ("n_unit", "n_unit_raw", "d_bar"):
+            if len(getattr(self, label)) != n:
+                raise InputError(f"{self.name}.{label}", len(getattr(self, label)), f"must have {n} entries")
+
+    @property
+    def size(self) -> int:
+        return int(len(self.objective))
+
+    @property
+    def has_design(self) -> bool:
+        """True when the trials are designs (n_unit, d_bar) with known bounds."""
+        return self.bounds is not None and self.size > 0
+
+    def best_index(self) -> int:
+        """Index of the best completed trial (the first one on ties)."""
+        if self.size == 0:
+            raise InputError(f"{self.name}.trials", 0, "must hold at least one completed trial")
+        values = self.objective if self.direction == "maximize" else -self.objective
+        return int(np.argmax(values))
+
+
+def load_trace_csv(path: Path | str, family: str, *, name: str | None = None,
+                   acquisition: str = "unknown") -> StudyTrace:
+    """Read a trace CSV with columns objective (or n_bio), n_unit (or n_unit_raw), d_bar,
+    one row per evaluation in order. A continuous n_unit is floored, as the seed code did."""
+    path = Path(path)
+    check_choice("family", family, FAMILIES)
+    if not path.is_file():
+        raise InputError("trace", str(path), "must be an existing CSV file")
+    with path.open(newline="") as handle:
+        reader = csv.DictReader(handle)
+        header = [h.strip() for h in (reader.fieldnames or [])]
+        columns = {}
+        for key, aliases in TRACE_COLUMNS.items():
+            found = [a for a in aliases if a in header]
+            if not found:
+                raise InputError("trace columns", header, f"must include one of {', '.join(aliases)}")
+            columns[key] = found[0]
+        rows = [{k.strip(): v for k, v in row.items()} for row in reader]
+    try:
+        data = {key: np.array([float(row[col]) for row in rows]) for key, col in columns.items()}
+    except (TypeError, ValueError) as error:
+        raise InputError("trace", str(path), f"must hold numbers only ({error})") from None
+    bounds = family_bounds(family)
+    n_raw = data["n_unit"]
+    # The seed code drew n on [1, 16) and floored it; its upper end maps onto 15.
+    n_unit = np.clip(np.floor(n_raw), bounds.n_min, bounds.n_max)
+    return StudyTrace(
+        name=name or path.stem,
+        family=family,
+        acquisition=acquisition,
+        objective=data["objective"],
+        n_unit=n_unit,
+        n_unit_raw=n_raw,
+        d_bar=data["d_bar"],
+        bounds=bounds,
+        seeds=(None,) * len(rows),
+        run_dirs=(None,) * len(rows),
+        trial_numbers=tuple(range(len(rows))),
+    )
+
+
+def _bounds_from_distributions(study, family: str) -> DesignBounds | None:
+    if family in FAMILIES:
+        return family_bounds(family)
+    for trial in study.get_trials(deepcopy=False):
+        dists = trial.distributions
+        if "n_unit" in dists and "d_bar" in dists:
+            return DesignBounds(float(dists["n_unit"].low), float(dists["n_unit"].high),
+                                float(dists["d_bar"].low), float(dists["d_bar"].high))
+    return None
+
+
+def load_study(storage: str, study_name: str) -> StudyTrace:
+    """Read one study from an Optuna storage URL; FAIL trials are counted, not included."""
+    import optuna
+
+    try:
+        study = optuna.load_study(study_name=study_name, storage=storage)
+    except KeyError:
+        raise InputError("study_name", study_name, f"must name a study in {storage}") from None
+    attrs = dict(study.user_attrs)
+    family = str(attrs.get("family", "unknown"))
+    bounds = _bounds_from_distributions(study, family)
+    direction = attrs.get("direction") or (
+        "minimize" if study.direction == optuna.study.StudyDirection.MINIMIZE else "maximize"
+    )
+    complete, n_failed = [], 0
+    for trial in study.get_trials(deepcopy=False):
+        if trial.state == optuna.trial.TrialState.COMPLETE and trial.value is not None:
+            complete.append(trial)
+        elif trial.state == optuna.trial.TrialState.FAIL:
+            n_failed += 1
+    complete.sort(key=lambda t: t.number)
+    has_design = bounds is not None and all("n_unit" in t.params and "d_bar" in t.params for t in complete)
+    nan = np.full(len(complete), np.nan)
+    n_unit = np.array([float(t.params["n_unit"]) for t in complete]) if has_design else nan
+    d_bar = np.array([float(t.params["d_bar"]) for t in complete]) if has_design else nan
+    return StudyTrace(
+        name=study_name,
+        family=family,
+        acquisition=str(attrs.get("acquisition", "unknown")),
+        objective=np.array([float(t.value) for t in complete]),
+        n_unit=np.floor(n_unit),
+        n_unit_raw=n_unit,
+        d_bar=d_bar,
+        bounds=bounds if has_design else None,
+        direction=str(direction),
+        seed=attrs.get("seed"),
+        steps=attrs.get("steps"),
+        kind=str(attrs.get("kind", "optimization")),
+        n_failed=n_failed,
+        seeds=tuple(t.user_attrs.get("seed") for t in complete),
+        run_dirs=tuple(t.user_attrs.get("run_dir") for t in complete),
+        trial_numbers=tuple(t.number for t in complete),
+        attrs=attrs,
+    )
+
+
+def list_studies(storage: str) -> list[tuple[str, dict]]:
+    """Names and user attributes of every study in a storage."""
+    import optuna
+
+    return [(s.study_name, dict(s.user_attrs)) for s in optuna.get_all_study_summaries(storage)]
+
+
+def find_characterization_studies(storage: str, family: str) -> list[StudyTrace]:
+    """The characterization studies of ``family`` stored in ``storage``."""
+    return [
+        load_study(storage, name)
+        for name, attrs in list_studies(storage)
+        if attrs.get("kind") == "characterization" and attrs.get("family") == family
+    ]
+
+
+def find_optimization_studies(storage: str) -> list[str]:
+    """Names of the studies in ``storage`` that are not characterization sweeps."""
+    return [name for name, attrs in list_studies(storage) if attrs.get("kind") != "characterization"]
