@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from porofilm.analysis.figure_data import DensityData, DesignSpaceData, SweepData  # noqa: E402
 
@@ -56,8 +57,8 @@ def figure_style():
 def save_figure(figure, out_dir: Path, stem: str) -> dict[str, str]:
     """Write ``stem.png`` (200 dpi) and ``stem.pdf`` into out_dir; returns their names."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    figure.savefig(out_dir / f"{stem}.png", dpi=200)
-    figure.savefig(out_dir / f"{stem}.pdf")
+    figure.savefig(out_dir / f"{stem}.png", dpi=200, bbox_inches="tight")
+    figure.savefig(out_dir / f"{stem}.pdf", bbox_inches="tight")
     plt.close(figure)
     return {"png": f"{stem}.png", "pdf": f"{stem}.pdf"}
 
@@ -79,40 +80,51 @@ def _map_panel(ax, data: DesignSpaceData, n_range, d_range, vmin, vmax, marker_s
                    marker=style["marker"], facecolors=style["facecolor"], edgecolors=style["edgecolor"])
     ax.set_xlim(*n_range)
     ax.set_ylim(*d_range)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel(N_LABEL)
     ax.set_ylabel(D_LABEL)
     return mesh
+
+
+def design_space_colour_limits(data: DesignSpaceData) -> tuple[float, float]:
+    """Colour range of figure 1: from the 5th percentile of the normalized posterior mean up
+    to the best sampled objective over the mean, so that GP overshoot next to cliffs in the
+    objective saturates instead of washing out the map (the colour bar shows both ends as
+    extended)."""
+    values = data.normalized_mean
+    vmax = data.best_objective / data.mean_objective
+    vmin = min(float(np.percentile(values, 5)), vmax - 1e-6)
+    return vmin, vmax
 
 
 def draw_design_space(data: DesignSpaceData):
     """Figure 1: the normalized GP posterior mean with the sampled batches, and a zoom on
     the target region."""
     with figure_style():
-        fig, (ax_map, ax_zoom) = plt.subplots(1, 2, figsize=(7.2, 3.3),
-                                              gridspec_kw={"width_ratios": [1.25, 1]})
-        values = data.normalized_mean
-        vmin, vmax = float(np.percentile(values, 1)), float(values.max())
+        fig, (ax_map, ax_zoom) = plt.subplots(1, 2, figsize=(7.6, 3.7), layout="constrained",
+                                              gridspec_kw={"width_ratios": [1.2, 1]})
+        vmin, vmax = design_space_colour_limits(data)
         b, t = data.bounds, data.target
         mesh = _map_panel(ax_map, data, (b.n_min - 0.5, b.n_max + 0.5), (b.d_min, b.d_max),
-                          vmin, vmax, 14)
+                          vmin, vmax, 11)
         ax_map.add_patch(Rectangle((t.n_lo - 0.5, t.d_lo), t.n_hi - t.n_lo + 1, t.d_hi - t.d_lo,
-                                   fill=False, linestyle="--", linewidth=1.2, edgecolor="white"))
-        ax_map.set_title(f"GP posterior mean, {data.study}")
+                                   fill=False, linestyle="--", linewidth=1.3, edgecolor="white"))
+        ax_map.set_title(f"(a) GP posterior mean, {data.study}", loc="left")
         n_zoom = (max(t.n_lo, b.n_min) - 0.5, min(t.n_hi, b.n_max) + 0.5)
         d_zoom = (max(t.d_lo, b.d_min), min(t.d_hi, b.d_max))
-        _map_panel(ax_zoom, data, n_zoom, d_zoom, vmin, vmax, 22)
-        ax_zoom.set_title("target design region")
-        colourbar = fig.colorbar(mesh, ax=[ax_map, ax_zoom], pad=0.02, fraction=0.05, extend="min")
-        colourbar.set_label(r"$\mu_\mathrm{GP}\,/\,\overline{N}_\mathrm{bio}$")
-        ax_map.legend(loc="upper center", bbox_to_anchor=(1.05, -0.2), ncol=3, frameon=False,
-                      title="sampled designs")
+        _map_panel(ax_zoom, data, n_zoom, d_zoom, vmin, vmax, 20)
+        ax_zoom.set_title("(b) target design region", loc="left")
+        colourbar = fig.colorbar(mesh, ax=[ax_map, ax_zoom], pad=0.02, fraction=0.05, extend="both")
+        colourbar.set_label(r"GP mean / mean sampled $N_\mathrm{bio}$")
+        fig.legend(*ax_map.get_legend_handles_labels(), loc="outside lower center", ncol=3,
+                   frameon=False, title="sampled designs", title_fontsize=8.5, markerscale=1.6)
     return fig
 
 
 def draw_sampling_density(data: DensityData):
     """Figure 2: share of samples per design-space bin, in percent."""
     with figure_style():
-        fig, ax = plt.subplots(figsize=(4.4, 3.4))
+        fig, ax = plt.subplots(layout="constrained", figsize=(4.4, 3.4))
         mesh = ax.pcolormesh(data.n_edges, data.d_edges, data.percent.T, cmap="Greys", vmin=0,
                              shading="flat")
         ax.set_xlabel(N_LABEL + r" (before flooring)")
@@ -125,7 +137,7 @@ def draw_sampling_density(data: DensityData):
 def draw_histories(histories, by_acquisition: dict[str, np.ndarray]):
     """Figure 3a-b: objective against iteration per study and box plots per acquisition."""
     with figure_style():
-        fig, (ax_h, ax_b) = plt.subplots(1, 2, figsize=(7.2, 3.1),
+        fig, (ax_h, ax_b) = plt.subplots(1, 2, layout="constrained", figsize=(7.2, 3.1),
                                          gridspec_kw={"width_ratios": [2.2, 1]})
         for (name, iteration, values), (colour, style, marker) in zip(histories, _styles()):
             ax_h.plot(iteration, values, linestyle=style, color=colour, linewidth=0.8,
@@ -136,7 +148,6 @@ def draw_histories(histories, by_acquisition: dict[str, np.ndarray]):
         labels = list(by_acquisition)
         ax_b.boxplot([by_acquisition[k] for k in labels], tick_labels=labels, widths=0.55,
                      medianprops={"color": "black"}, flierprops={"marker": ".", "markersize": 3})
-        ax_b.set_ylabel(BIO_LABEL)
         ax_b.set_xlabel("acquisition")
         ax_b.tick_params(axis="x", rotation=20)
     return fig
@@ -145,7 +156,7 @@ def draw_histories(histories, by_acquisition: dict[str, np.ndarray]):
 def draw_design_strip(name: str, strip: np.ndarray):
     """Figure 3c: normalized design variables against iteration as a heat strip."""
     with figure_style():
-        fig, ax = plt.subplots(figsize=(7.2, 1.5))
+        fig, ax = plt.subplots(layout="constrained", figsize=(7.2, 1.5))
         n = strip.shape[1]
         mesh = ax.pcolormesh(np.arange(n + 1) + 0.5, np.arange(3), strip, cmap=MAP, vmin=0, vmax=1,
                              shading="flat", rasterized=True)
@@ -159,7 +170,7 @@ def draw_design_strip(name: str, strip: np.ndarray):
 def draw_target_efficiency(rows: list[dict]):
     """Figure 4: last-window samples in the target region against the uniform expectation."""
     with figure_style():
-        fig, ax = plt.subplots(figsize=(max(3.2, 1.3 * len(rows) + 1.6), 3.0))
+        fig, ax = plt.subplots(layout="constrained", figsize=(max(3.2, 1.3 * len(rows) + 1.6), 3.0))
         x = np.arange(len(rows))
         observed = [r["observed"] for r in rows]
         expected = [r["expected_uniform"] for r in rows]
@@ -178,7 +189,7 @@ def draw_target_efficiency(rows: list[dict]):
 def draw_characterization(data: SweepData):
     """Figure 5: simulated objective along a sweep (mean and spread) over the GP surface."""
     with figure_style():
-        fig, ax = plt.subplots(figsize=(4.2, 3.1))
+        fig, ax = plt.subplots(layout="constrained", figsize=(4.2, 3.1))
         if data.gp_values is not None:
             ax.plot(data.gp_values, data.gp_mean, color="0.45", linestyle="--", linewidth=1.2,
                     label="GP posterior mean")
@@ -206,7 +217,7 @@ def draw_best_designs(table: dict):
             means.append(table["unconfined"]["mean"])
             spreads.append(table["unconfined"]["std"] or 0.0)
             hatches.append("//")
-        fig, ax = plt.subplots(figsize=(max(3.4, 1.25 * len(labels) + 1.2), 3.1))
+        fig, ax = plt.subplots(layout="constrained", figsize=(max(3.4, 1.25 * len(labels) + 1.2), 3.1))
         x = np.arange(len(labels))
         bars = ax.bar(x, means, 0.6, yerr=spreads, capsize=3, color="0.55", edgecolor="black")
         for bar, hatch in zip(bars, hatches):
@@ -223,7 +234,7 @@ def draw_best_designs(table: dict):
 def draw_particle_histories(histories):
     """Figure 7a: total particles (HET + EPS) against step."""
     with figure_style():
-        fig, ax = plt.subplots(figsize=(4.4, 3.1))
+        fig, ax = plt.subplots(layout="constrained", figsize=(4.4, 3.1))
         for (label, step, total), (colour, style, _) in zip(histories, _styles()):
             ax.plot(step, total, color=colour, linestyle=style, linewidth=1.2, label=label)
         ax.set_xlabel("step (10 s each)")
@@ -235,7 +246,7 @@ def draw_particle_histories(histories):
 def draw_z_profiles(profiles):
     """Figure 7b: particle counts in the z slices at the chosen step."""
     with figure_style():
-        fig, ax = plt.subplots(figsize=(4.4, 3.1))
+        fig, ax = plt.subplots(layout="constrained", figsize=(4.4, 3.1))
         for (label, step, centres, counts), (colour, style, _) in zip(profiles, _styles()):
             ax.plot(counts, centres * 1e6, color=colour, linestyle=style, linewidth=1.2,
                     label=f"{label}, step {step}")

@@ -29,6 +29,7 @@ class DesignSpaceData:
     study: str
     surface: DesignSurface
     mean_objective: float
+    best_objective: float
     normalized_mean: np.ndarray
     batches: tuple[tuple[str, np.ndarray, np.ndarray], ...]
     target: TargetRegion
@@ -45,7 +46,8 @@ def design_space_data(trace: StudyTrace, surface: FittedSurface, target: TargetR
     for start, stop in sampling_batches(trace.size):
         label = f"trials {start + 1}-{stop}"
         batches.append((label, trace.n_unit[start:stop], trace.d_bar[start:stop]))
-    return DesignSpaceData(trace.name, grid, mean_objective, grid.mean / mean_objective,
+    best_objective = float(trace.objective[trace.best_index()])
+    return DesignSpaceData(trace.name, grid, mean_objective, best_objective, grid.mean / mean_objective,
                            tuple(batches), target, trace.bounds)
 
 

@@ -17,6 +17,7 @@ highest over the whole grid.
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,9 +82,31 @@ def best_sampled_mean(surface: FittedSurface, n_unit: np.ndarray, d_bar: np.ndar
     return float(mean[index]), index
 
 
+@contextmanager
+def _torch_threads(count: int):
+    import torch
+
+    previous = torch.get_num_threads()
+    torch.set_num_threads(count)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(previous)
+
+
 def fit_surface(n_unit: np.ndarray, d_bar: np.ndarray, objective: np.ndarray,
-                bounds: DesignBounds, *, seed: int = 0) -> FittedSurface:
-    """Fit the GP to samples of shape (n,) each; the same seed gives the same fit."""
+                bounds: DesignBounds, *, seed: int = 0, threads: int = 1) -> FittedSurface:
+    """Fit the GP to samples of shape (n,) each; the same seed gives the same fit.
+
+    ``threads``: torch threads during the fit. A study's GP is small (n <= a few thousand)
+    and one thread was 3-4x faster than two on a loaded 2-core machine (4.7 s against 17.8 s
+    for the 500-sample seed trace)."""
+    check_int_range("threads", threads, 1, 1024)
+    with _torch_threads(threads):
+        return _fit(n_unit, d_bar, objective, bounds, seed)
+
+
+def _fit(n_unit, d_bar, objective, bounds: DesignBounds, seed: int) -> FittedSurface:
     import torch
     from botorch.fit import fit_gpytorch_mll
     from botorch.models import SingleTaskGP
