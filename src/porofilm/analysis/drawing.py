@@ -128,6 +128,7 @@ def draw_sampling_density(data: DensityData):
         mesh = ax.pcolormesh(data.n_edges, data.d_edges, data.percent.T, cmap="Greys", vmin=0,
                              shading="flat")
         ax.set_xlabel(N_LABEL + r" (before flooring)")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylabel(D_LABEL)
         ax.set_title(f"sampling density, {data.study}")
         fig.colorbar(mesh, ax=ax, pad=0.02).set_label("share of samples (%)")
@@ -178,7 +179,7 @@ def draw_target_efficiency(rows: list[dict]):
         ax.bar(x + 0.18, expected, 0.36, color="white", edgecolor="black", hatch="//",
                label="uniform grid")
         for xi, r in zip(x, rows):
-            ax.text(xi - 0.18, r["observed"], f"{r['improvement_percent']:+.1f} %", ha="center",
+            ax.text(xi - 0.18, r["observed"], f"{r['improvement_percent']:+.2f} %", ha="center",
                     va="bottom", fontsize=8)
         ax.set_xticks(x, [r["study"] for r in rows], rotation=15)
         ax.set_ylabel(f"of the last {rows[0]['window']} samples\nin the target region")

@@ -18,13 +18,14 @@ SECTIONS = (
 CSS = """
 body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; color: #111;
        line-height: 1.45; padding: 0 1em; }
-table { border-collapse: collapse; margin: 0.6em 0 1.4em; font-size: 0.92em; }
+.wide { overflow-x: auto; }
+table { border-collapse: collapse; margin: 0.6em 0 1.4em; font-size: 0.85em; }
 th, td { border-bottom: 1px solid #bbb; padding: 0.25em 0.7em; text-align: right; }
 th:first-child, td:first-child { text-align: left; }
 figure { margin: 1.2em 0 2em; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: 0.9em; color: #333; }
-.gallery img { max-width: 48%; margin: 0.3em; }
+.gallery figure { display: inline-block; max-width: 48%; margin: 0.3em; }
 """
 
 # Sets data-images on <body> once every image has loaded, e.g. "ok 7/7"; a headless
@@ -51,7 +52,7 @@ def _fmt(value, digits: int = 4) -> str:
             return f"{value:.{digits - 1}e}"
         if abs(value) >= 1000:
             return f"{value:,.1f}"
-        return f"{value:.{digits}g}"
+        return f"{value:.{digits + 1}g}"
     if isinstance(value, list):
         return ", ".join(_fmt(v, digits) for v in value)
     return escape(str(value))
@@ -60,11 +61,17 @@ def _fmt(value, digits: int = 4) -> str:
 def _table(headers: list[str], rows: list[list]) -> str:
     head = "".join(f"<th>{escape(h)}</th>" for h in headers)
     body = "".join("<tr>" + "".join(f"<td>{_fmt(v)}</td>" for v in row) + "</tr>" for row in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    return f"<div class='wide'><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>"
 
 
-def _inline_png(path: Path) -> str:
-    return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+def _img(path: Path, alt: str, scale: float = 0.5) -> str:
+    """An <img> with the PNG inlined; figures are drawn at 200 dpi and shown at ``scale`` of
+    their pixel width (about 100 dpi on screen)."""
+    data = path.read_bytes()
+    width = int.from_bytes(data[16:20], "big") if data[:8] == b"\x89PNG\r\n\x1a\n" else 0
+    shown = f" width='{max(int(width * scale), 1)}'" if width else ""
+    source = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+    return f"<img alt='{escape(alt)}'{shown} src='{source}'>"
 
 
 def _study_tables(stats: dict) -> str:
@@ -151,16 +158,17 @@ def write_index(out: Path, stats: dict, figures: list[dict], run_images: list[di
         body.append(f"<h2>{escape(title)}</h2>{content}")
         for f in items:
             body.append(
-                f"<figure id='{escape(f['id'])}'><img alt='{escape(f['title'])}' "
-                f"src='{_inline_png(out / f['png'])}'><figcaption><b>{escape(f['title'])}.</b> "
+                f"<figure id='{escape(f['id'])}'>{_img(out / f['png'], f['title'])}"
+                f"<figcaption><b>{escape(f['title'])}.</b> "
                 f"{escape(f['caption'])} [<a href='{escape(f['png'])}'>PNG</a>, "
                 f"<a href='{escape(f['pdf'])}'>PDF</a>]</figcaption></figure>")
         if gallery:
-            body.append("<div class='gallery'>" + "".join(
-                f"<figure><img alt='{escape(r['kind'])} step {r['step']}' "
-                f"src='{_inline_png(out / r['png'])}'><figcaption>{escape(r['run'])}: "
-                f"{escape(r['kind'])} at step {r['step']}</figcaption></figure>" for r in gallery)
-                + "</div>")
+            cards = []
+            for r in gallery:
+                alt = f"{r['kind']} step {r['step']}"
+                cards.append(f"<figure>{_img(out / r['png'], alt, 1.0)}<figcaption>"
+                             f"{escape(r['run'])}: {escape(alt)}</figcaption></figure>")
+            body.append("<div class='gallery'>" + "".join(cards) + "</div>")
     page = ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
             "<title>porofilm study report</title>"
             f"<style>{CSS}</style><script>{CHECK_SCRIPT}</script></head><body>"
