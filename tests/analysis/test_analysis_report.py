@@ -214,3 +214,41 @@ def test_sweep_syntax():
     with pytest.raises(InputError, match="integer"):
         parse_sweep("n_unit=1.5,2")
     assert family_bounds("spheres").d_max == 1.2
+
+
+def test_a_test_objective_study_gets_statistics_without_design_figures(tmp_path):
+    from optuna.distributions import FloatDistribution
+
+    storage = f"sqlite:///{tmp_path / 't.db'}"
+    study = optuna.create_study(storage=storage, study_name="branin", direction="minimize")
+    for key, value in {"family": "branin", "acquisition": "logei", "direction": "minimize",
+                       "objective_kind": "test"}.items():
+        study.set_user_attr(key, value)
+    dists = {"x0": FloatDistribution(-5, 10), "x1": FloatDistribution(0, 15)}
+    values = [5.0, 2.0, 0.4, 3.0]
+    for i, value in enumerate(values):
+        study.add_trial(optuna.trial.create_trial(params={"x0": i, "x1": i}, distributions=dists,
+                                                  value=value))
+    out = tmp_path / "r"
+    result = runner.invoke(app, ["report", "--storage", storage, "--out", str(out)], catch_exceptions=False)
+    assert result.exit_code == 0
+    stats = json.loads((out / "stats.json").read_text())
+    entry = stats["studies"]["branin"]
+    assert entry["best_trial"]["objective"] == 0.4 and entry["best_trial"]["index"] == 2
+    assert entry["best_trial"]["n_unit"] is None and "target_region" not in entry
+    assert [f["id"] for f in stats["figures"]] == ["fig3_objective_history"]
+
+
+def test_the_best_trials_run_is_shown_by_default(tmp_path):
+    storage = f"sqlite:///{tmp_path / 's.db'}"
+    study, _ = add_family_study(storage, "lattice-ei", "ei", seed=4, count=12)
+    best = study.best_trial
+    run_dir = write_run(tmp_path / "best-run", growth=0.5, images=False)
+    study.add_trial(optuna.trial.create_trial(
+        params=best.params, distributions=best.distributions, value=best.value + 1000,
+        user_attrs={"seed": 77, "run_dir": str(run_dir)}))
+    out = tmp_path / "r"
+    assert runner.invoke(app, ["report", "--storage", storage, "--out", str(out)],
+                         catch_exceptions=False).exit_code == 0
+    (run,) = json.loads((out / "stats.json").read_text())["runs"]
+    assert run["path"] == str(run_dir) and run["final_particles"] == round(1000 * np.exp(0.5))

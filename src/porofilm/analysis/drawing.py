@@ -136,19 +136,34 @@ def draw_sampling_density(data: DensityData):
 
 
 def draw_histories(histories, by_acquisition: dict[str, np.ndarray]):
-    """Figure 3a-b: objective against iteration per study and box plots per acquisition."""
+    """Figure 3a-b: objective against iteration, one panel per study with its running best,
+    and box plots of the sampled objectives per acquisition."""
     with figure_style():
-        fig, (ax_h, ax_b) = plt.subplots(1, 2, layout="constrained", figsize=(7.2, 3.1),
-                                         gridspec_kw={"width_ratios": [2.2, 1]})
-        for (name, iteration, values), (colour, style, marker) in zip(histories, _styles()):
-            ax_h.plot(iteration, values, linestyle=style, color=colour, linewidth=0.8,
-                      marker=marker, markersize=2.2, markevery=max(len(values) // 25, 1), label=name)
-        ax_h.set_xlabel("iteration")
-        ax_h.set_ylabel(BIO_LABEL)
-        ax_h.legend(frameon=False)
+        rows = len(histories)
+        mosaic = [[f"h{k}", "box"] for k in range(rows)]
+        fig = plt.figure(layout="constrained", figsize=(7.2, 1.2 + 1.5 * rows))
+        axes = fig.subplot_mosaic(mosaic, width_ratios=[2.2, 1], sharex=False)
+        for k, ((name, iteration, values), (colour, _, _)) in enumerate(zip(histories, _styles())):
+            ax = axes[f"h{k}"]
+            ax.plot(iteration, values, color=colour, linewidth=0.7, marker=".", markersize=2.5,
+                    label="sampled")
+            ax.plot(iteration, np.maximum.accumulate(values), color="black", linestyle="--",
+                    linewidth=1.1, label="best so far")
+            ax.set_title(name, loc="left", fontsize=9.5)
+            ax.set_ylabel(r"$N_\mathrm{bio}$")
+            if k < rows - 1:
+                ax.tick_params(labelbottom=False)
+            if k == 0:
+                ax.legend(frameon=False, loc="lower right", ncol=2)
+        if rows > 1:
+            for k in range(1, rows):
+                axes[f"h{k}"].sharex(axes["h0"])
+        axes[f"h{rows - 1}"].set_xlabel("iteration")
+        ax_b = axes["box"]
         labels = list(by_acquisition)
         ax_b.boxplot([by_acquisition[k] for k in labels], tick_labels=labels, widths=0.55,
                      medianprops={"color": "black"}, flierprops={"marker": ".", "markersize": 3})
+        ax_b.set_ylabel(r"$N_\mathrm{bio}$ (particles)")
         ax_b.set_xlabel("acquisition")
         ax_b.tick_params(axis="x", rotation=20)
     return fig

@@ -124,7 +124,8 @@ def build_report(traces: list[StudyTrace], out_dir: Path | str, *,
     if traces:
         add(drawing.draw_histories(objective_histories(traces), objectives_by_acquisition(traces)),
             "fig3_objective_history", "Objective against iteration and per acquisition",
-            "Left: the sampled objective of each study in evaluation order. Right: box plots of "
+            "Left: the sampled objective N_bio (particles in the objective region) of each study "
+            "in evaluation order, dashed: the best so far. Right: box plots of "
             "the sampled objectives per acquisition function (box: quartiles, whiskers 1.5 IQR).",
             "history")
 
