@@ -3,50 +3,45 @@
 Data functions (``figure_data``, ``statistics``) return numbers; drawing functions
 (``drawing``) draw them; ``build_report`` writes figures (PNG, PDF), stats.json and a
 self-contained index.html. ``characterize`` runs sweeps along one design variable.
+
+Names are imported on first use, so that ``porofilm --help`` does not load matplotlib.
 """
 
-from porofilm.analysis.characterize import characterization_designs, characterize
-from porofilm.analysis.design_space import (
-    DEFAULT_TARGETS,
-    DesignBounds,
-    TargetRegion,
-    default_target,
-    family_bounds,
-    parse_target,
-)
-from porofilm.analysis.report import build_report
-from porofilm.analysis.runs import RunOutput, read_run
-from porofilm.analysis.statistics import (
-    TargetEfficiency,
-    compare_studies,
-    sample_statistics,
-    sampling_batches,
-    target_efficiency,
-)
-from porofilm.analysis.surface import DesignSurface, FittedSurface, fit_surface
-from porofilm.analysis.trace import StudyTrace, load_study, load_trace_csv
+from importlib import import_module
 
-__all__ = [
-    "DEFAULT_TARGETS",
-    "DesignBounds",
-    "DesignSurface",
-    "FittedSurface",
-    "RunOutput",
-    "StudyTrace",
-    "TargetEfficiency",
-    "TargetRegion",
-    "build_report",
-    "characterization_designs",
-    "characterize",
-    "compare_studies",
-    "default_target",
-    "family_bounds",
-    "fit_surface",
-    "load_study",
-    "load_trace_csv",
-    "parse_target",
-    "read_run",
-    "sample_statistics",
-    "sampling_batches",
-    "target_efficiency",
-]
+_HOMES = {
+    "characterization_designs": "characterize",
+    "characterize": "characterize",
+    "DEFAULT_TARGETS": "design_space",
+    "DesignBounds": "design_space",
+    "TargetRegion": "design_space",
+    "default_target": "design_space",
+    "family_bounds": "design_space",
+    "parse_target": "design_space",
+    "build_report": "report",
+    "RunOutput": "runs",
+    "read_run": "runs",
+    "TargetEfficiency": "statistics",
+    "compare_studies": "statistics",
+    "sample_statistics": "statistics",
+    "sampling_batches": "statistics",
+    "target_efficiency": "statistics",
+    "DesignSurface": "surface",
+    "FittedSurface": "surface",
+    "fit_surface": "surface",
+    "StudyTrace": "trace",
+    "load_study": "trace",
+    "load_trace_csv": "trace",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str):
+    if name not in _HOMES:
+        raise AttributeError(f"module 'porofilm.analysis' has no attribute {name!r}")
+    return getattr(import_module(f"porofilm.analysis.{_HOMES[name]}"), name)
+
+
+def __dir__():
+    return __all__

@@ -1,0 +1,16 @@
+import subprocess
+import sys
+
+import porofilm.analysis as analysis
+
+
+def test_every_public_name_resolves():
+    for name in analysis.__all__:
+        assert getattr(analysis, name) is not None
+
+
+def test_the_commands_import_without_matplotlib_or_torch():
+    code = ("import sys, porofilm.analysis.command; "
+            "print(sorted(m for m in ('matplotlib', 'torch', 'botorch', 'optuna') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
