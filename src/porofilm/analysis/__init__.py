@@ -1,0 +1,47 @@
+"""Study analysis: the paper's figures, tables and statistics from a study or a trace.
+
+Data functions (``figure_data``, ``statistics``) return numbers; drawing functions
+(``drawing``) draw them; ``build_report`` writes figures (PNG, PDF), stats.json and a
+self-contained index.html. ``characterize`` runs sweeps along one design variable.
+
+Names are imported on first use, so that ``porofilm --help`` does not load matplotlib.
+"""
+
+from importlib import import_module
+
+_HOMES = {
+    "characterization_designs": "characterize",
+    "characterize": "characterize",
+    "DEFAULT_TARGETS": "design_space",
+    "DesignBounds": "design_space",
+    "TargetRegion": "design_space",
+    "default_target": "design_space",
+    "family_bounds": "design_space",
+    "parse_target": "design_space",
+    "build_report": "report",
+    "RunOutput": "runs",
+    "read_run": "runs",
+    "TargetEfficiency": "statistics",
+    "compare_studies": "statistics",
+    "sample_statistics": "statistics",
+    "sampling_batches": "statistics",
+    "target_efficiency": "statistics",
+    "DesignSurface": "surface",
+    "FittedSurface": "surface",
+    "fit_surface": "surface",
+    "StudyTrace": "trace",
+    "load_study": "trace",
+    "load_trace_csv": "trace",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str):
+    if name not in _HOMES:
+        raise AttributeError(f"module 'porofilm.analysis' has no attribute {name!r}")
+    return getattr(import_module(f"porofilm.analysis.{_HOMES[name]}"), name)
+
+
+def __dir__():
+    return __all__
