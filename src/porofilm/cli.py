@@ -103,6 +103,16 @@ def _run_with_progress(simulation, target: int):
         return simulation.run(until_step=target, progress=update)
 
 
+def _register_commands() -> None:
+    from porofilm.analysis.command import characterize_command, report_command
+
+    app.command("report")(report_command)
+    app.command("characterize")(characterize_command)
+
+
+_register_commands()
+
+
 def main() -> None:
     app()
 
