@@ -52,3 +52,34 @@ def test_simple_growth_matches_nufeb_to_step_40000():
         _check_population(rows[step], reference)
     assert rows[40000]["mean_s"] == pytest.approx(2.95e-5, rel=0.10)
     assert rows[40000]["mean_o2"] == pytest.approx(9.0e-5, rel=0.10)
+
+
+UNCONFINED = {  # NUFEB v1 on the paper's box, 1000 HET: step: (total, HET, EPS)
+    5000: (7344, 4130, 3214),
+    10000: (11088, 6119, 4969),
+    15000: (15234, 8296, 6938),
+}
+
+
+def _unconfined_1000():
+    from dataclasses import replace
+
+    scenario = load_scenario("unconfined")
+    return Simulation(replace(scenario, inoculum=replace(scenario.inoculum, count=1000)))
+
+
+def test_unconfined_box_matches_nufeb_v1_to_step_5000():
+    rows = _rows_at(_unconfined_1000(), [5000])
+    _check_population(rows[5000], UNCONFINED[5000])
+
+
+@pytest.mark.validation
+def test_unconfined_box_matches_nufeb_v1_to_step_15000():
+    rows = _rows_at(_unconfined_1000(), sorted(UNCONFINED))
+    for step, reference in UNCONFINED.items():
+        _check_population(rows[step], reference)
+    final = rows[15000]
+    assert final["mean_s"] == pytest.approx(3.39e-5, rel=0.10)
+    assert final["mean_o2"] == pytest.approx(8.98e-5, rel=0.10)
+    assert final["max_z_m"] == pytest.approx(22.9e-6, rel=0.10)
+    assert final["n_objective"] == 0  # with NUFEB's settings nothing reaches z >= 37.5 um

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from porofilm.sim.kernels.scaffold import scaffold_forces
+from porofilm.sim.kernels.scaffold import project_out_of_solid, scaffold_forces
 from porofilm.sim.state import ParticleState
 
 
@@ -30,6 +30,13 @@ class ScaffoldContact:
             self.grid, self.origin, self.spacing, self.stiffness, self.damping, state.forces,
             self.signed_distance,
         )
+
+    def project_out(self, state: ParticleState, box: np.ndarray, depth_fraction: float = 0.9) -> int:
+        """Put particles found deep inside solid back on its surface; returns how many moved."""
+        return int(project_out_of_solid(
+            state.positions, state.radius, state.count, self.code, self.params, self.grid, self.origin,
+            self.spacing, box, depth_fraction,
+        ))
 
     def deepest_penetration_m(self, state: ParticleState) -> float:
         """How far the deepest particle centre lies inside solid (m, >= 0)."""

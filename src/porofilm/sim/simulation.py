@@ -4,6 +4,7 @@ One step s = 1, 2, ...:
   1. half kick v += dt/2 f/m, cap |v| (velocity Verlet with a displacement limit);
   2. drift x += dt v (periodic axes wrapped; a particle through a wall or a NaN stops the run);
   3. on biology steps (s % biology_every == 0): division, EPS extraction, nutrient solve, growth;
+     particles that division or extraction placed deep inside scaffold solid are moved out;
   4. neighbour list rebuilt after biology or when a particle moved half the Verlet skin;
   5. forces: contact and adhesion, walls, anchoring, drag, scaffold contact;
   6. half kick and cap again;
@@ -166,6 +167,8 @@ class Simulation:
             if biology_step:
                 tick = time.perf_counter()
                 self._last_bio = self.biology.step(state, s)
+                if mechanics.scaffold_kernel is not None:
+                    mechanics.scaffold_kernel.project_out(state, box)
                 self.timings["biology"] += time.perf_counter() - tick
             tick = time.perf_counter()
             if biology_step or mechanics.needs_rebuild(state):

@@ -30,3 +30,29 @@ def scaffold_forces(
             forces[i, 0] += magnitude * gx
             forces[i, 1] += magnitude * gy
             forces[i, 2] += magnitude * gz
+
+
+@njit(cache=True, parallel=True)
+def project_out_of_solid(positions, radius, count, code, params, grid, grid_origin, grid_spacing, box, depth_fraction):
+    """Move particles whose centre lies deeper than ``depth_fraction`` x r into the scaffold's
+    surface layer (s < depth_fraction r) out along the gradient to s = r; returns how many moved.
+
+    Division and EPS extraction place new particles without regard to the scaffold; this puts
+    any that landed inside solid back in the pores before forces act. z stays within [r, L_z - r].
+    """
+    moved = 0
+    for i in prange(count):
+        r = radius[i]
+        for _ in range(4):
+            s, gx, gy, gz = sdf_and_gradient(
+                code, params, grid, grid_origin, grid_spacing, positions[i, 0], positions[i, 1], positions[i, 2]
+            )
+            if s >= depth_fraction * r:
+                break
+            shift = r - s
+            positions[i, 0] = (positions[i, 0] + shift * gx) % box[0]
+            positions[i, 1] = (positions[i, 1] + shift * gy) % box[1]
+            positions[i, 2] = min(max(positions[i, 2] + shift * gz, r), box[2] - r)
+            if _ == 0:
+                moved += 1
+    return moved
