@@ -96,11 +96,13 @@ class GridScaffold(Scaffold):
         return self._spec
 
     def metrics(self) -> ScaffoldMetrics:
-        """Voxel count, marching-cubes area and widest-path throat on the stored grid."""
+        """Voxel count, marching-cubes area and widest-path throat on the stored grid
+        (see :mod:`porofilm.geometry.voxel_metrics`)."""
         z0, z1 = self.material_z_m
         return metrics_from_samples(
             self.sdf_m, self.voxel_size_m, self.box_m,
             (z0 - self.origin_m[2], z1 - self.origin_m[2]), method=f"{self.source} grid",
+            area_smoothing_voxels=0.7 if self.source == "voxel" else 0.0,
         )
 
     def describe(self) -> dict:

@@ -23,6 +23,7 @@ def metrics_from_samples(
     material_z_m,
     origin_z_m: float = 0.0,
     method: str = "voxel estimate",
+    area_smoothing_voxels: float = 0.0,
 ) -> ScaffoldMetrics:
     """Metrics from SDF samples ``sdf`` (nx, ny, nz) at cell centres of spacing ``spacing_m``.
 
@@ -37,10 +38,16 @@ def metrics_from_samples(
         solid_fraction_material=solid_volume / (lx * ly * (z1 - z0)),
         solid_fraction_box=solid_volume / (lx * ly * lz),
         porosity=1.0 - solid_volume / (lx * ly * (z1 - z0)),
-        wetted_area_m2=wetted_area(sdf, h),
+        wetted_area_m2=wetted_area(_smoothed(sdf, area_smoothing_voxels), h),
         throat_diameter_m=2.0 * widest_path_clearance(sdf),
         method=f"{method}, h = {h:.3g} m",
     )
+
+
+def _smoothed(sdf: np.ndarray, sigma: float) -> np.ndarray:
+    if sigma <= 0.0:
+        return sdf
+    return ndimage.gaussian_filter(sdf, sigma, mode=("wrap", "wrap", "nearest"))
 
 
 def wetted_area(sdf: np.ndarray, spacing_m: float) -> float:
