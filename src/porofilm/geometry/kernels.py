@@ -49,18 +49,18 @@ FAR_FLUID_M = 1.0e30
 """Signed distance reported where there is no scaffold (code 0, or outside a grid)."""
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _fold(x, a):
     """Offset of x from the nearest cell centre (centres at (i + 1/2) a): in [-a/2, a/2)."""
     return x - a * (math.floor(x / a) + 0.5)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _sign(x):
     return 1.0 if x >= 0.0 else -1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _finish(s, dx, dy, dz):
     """Gradient (p - q) / s from the displacement p - q to the nearest other-phase point."""
     if s != 0.0:
@@ -72,7 +72,7 @@ def _finish(s, dx, dy, dz):
 # --------------------------------------------------------------------------- membrane
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def membrane_sdf(params, x, y, z):
     """Slab z0 <= z <= z1 minus one cylinder of radius R per cell, axis along z."""
     a = params[0]
@@ -113,7 +113,7 @@ def membrane_sdf(params, x, y, z):
 # --------------------------------------------------------------------------- lattice
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _strut_z_distance(z, a, half_width, z_mid, bottom, top, nonempty):
     """Distance and signed displacement z - q from z to the set of heights (inside the
     material region) where horizontal struts exist: |z - (z_mid + k a)| >= l."""
@@ -140,7 +140,7 @@ def _strut_z_distance(z, a, half_width, z_mid, bottom, top, nonempty):
     return best, disp
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def lattice_sdf(params, x, y, z):
     """Cells minus three orthogonal square channels of half-width l, clipped to the slab.
 
@@ -213,7 +213,7 @@ def lattice_sdf(params, x, y, z):
 # --------------------------------------------------------------------------- spheres
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _clipped_ball_distance(u, v, w, radius, disk_lo, disk_hi):
     """Nearest point of {|q| <= R} intersected with {disk_lo <= q_z <= disk_hi}
     (coordinates relative to the ball centre) from an outside point (u, v, w).
@@ -251,7 +251,7 @@ def _clipped_ball_distance(u, v, w, radius, disk_lo, disk_hi):
     return best, bu, bv, bw
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _inside(u, v, w, cu, cv, cw, r2):
     du = u - cu
     dv = v - cv
@@ -259,7 +259,7 @@ def _inside(u, v, w, cu, cv, cw, r2):
     return du * du + dv * dv + dw * dw < r2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _union_interior_distance(u, v, w, a, radius):
     """Distance from a point inside the union of balls (simple cubic lattice, spacing a,
     R < a / sqrt(2)) to the nearest point outside the union.
@@ -351,7 +351,7 @@ def _union_interior_distance(u, v, w, a, radius):
     return best, bu, bv, bw
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def spheres_sdf(params, x, y, z):
     """Union of balls of radius R at the cell centres (layers z_mid + k a), clipped to the slab."""
     a = params[0]
@@ -422,7 +422,7 @@ def spheres_sdf(params, x, y, z):
 # --------------------------------------------------------------------------- grid
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _grid_axis(x, origin, spacing, n, periodic):
     """Lower node index, upper node index and fraction along one axis; i0 < 0 if outside."""
     t = (x - origin) / spacing
@@ -450,7 +450,7 @@ def _grid_axis(x, origin, spacing, n, periodic):
     return i0, i1, t - i0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def grid_sdf(params, grid, grid_origin, grid_spacing, x, y, z):
     """Trilinear interpolation of SDF samples and the exact gradient of the interpolant."""
     nx, ny, nz = grid.shape
@@ -488,7 +488,7 @@ def grid_sdf(params, grid, grid_origin, grid_spacing, x, y, z):
 # --------------------------------------------------------------------------- dispatch
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def sdf_and_gradient(code, params, grid, grid_origin, grid_spacing, x, y, z):
     """Signed distance (m) and its gradient at one point (x, y, z) in m.
 
@@ -505,6 +505,37 @@ def sdf_and_gradient(code, params, grid, grid_origin, grid_spacing, x, y, z):
     if code == CODE_GRID:
         return grid_sdf(params, grid, grid_origin, grid_spacing, x, y, z)
     return FAR_FLUID_M, 0.0, 0.0, 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def analytic_sdf_and_gradient(code, params, x, y, z):
+    """:func:`sdf_and_gradient` for the analytic codes 0 to 3 only (code 4 returns far fluid).
+
+    It takes no grid arrays, which spares the reference counting numba does for array
+    arguments of an inlined call: measured about 2x cheaper per point.
+    """
+    if code == CODE_MEMBRANE:
+        return membrane_sdf(params, x, y, z)
+    if code == CODE_LATTICE:
+        return lattice_sdf(params, x, y, z)
+    if code == CODE_SPHERES:
+        return spheres_sdf(params, x, y, z)
+    return FAR_FLUID_M, 0.0, 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def analytic_sdf_and_gradient_serial(code, params, points):
+    """Single-threaded :func:`analytic_sdf_and_gradient` over ``points`` (n, 3)."""
+    n = points.shape[0]
+    s = np.empty(n)
+    grad = np.empty((n, 3))
+    for i in range(n):
+        si, gx, gy, gz = analytic_sdf_and_gradient(code, params, points[i, 0], points[i, 1], points[i, 2])
+        s[i] = si
+        grad[i, 0] = gx
+        grad[i, 1] = gy
+        grad[i, 2] = gz
+    return s, grad
 
 
 @njit(cache=True, parallel=True)
@@ -524,7 +555,7 @@ def sdf_and_gradient_many(code, params, grid, grid_origin, grid_spacing, points)
     return s, grad
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def sdf_and_gradient_serial(code, params, grid, grid_origin, grid_spacing, points):
     """Single-threaded :func:`sdf_and_gradient_many` (for timing and small batches)."""
     n = points.shape[0]

@@ -142,7 +142,7 @@ def render_slice(
         sel = cut & (spc == code)
         patches = [Circle((p[h_axis] * UM, p[v_axis] * UM), r * UM)
                    for p, r in zip(pos[sel], rad[sel], strict=True)]
-        ax.add_collection(PatchCollection(patches, facecolor=colour, edgecolor="none", alpha=0.9))
+        ax.add_collection(PatchCollection(patches, facecolor=colour, edgecolor="none"))
     handles = [Patch(color=c, label=f"{SPECIES_NAMES[k]}") for k, c in SPECIES_COLOURS.items()]
     if scaffold is not None:
         handles.append(Patch(color=SCAFFOLD_GREY, label="scaffold"))
