@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
@@ -14,6 +17,16 @@ def _colour_share(png, hex_colour, tol=0.08):
     image = mpimg.imread(png)[..., :3]
     rgb = np.array([int(hex_colour[i:i + 2], 16) / 255 for i in (1, 3, 5)])
     return np.mean(np.all(np.abs(image - rgb) < tol, axis=-1))
+
+
+def _offscreen_works() -> bool:
+    """Try a tiny offscreen render in a child process (a missing GL library can crash VTK)."""
+    probe = ("import pyvista as pv; p = pv.Plotter(off_screen=True, window_size=(32, 32)); "
+             "p.add_mesh(pv.Sphere()); p.screenshot(None, return_img=True); p.close()")
+    try:
+        return subprocess.run([sys.executable, "-c", probe], capture_output=True, timeout=120).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
 
 
 def _cells(n, rng, z_top):
@@ -44,6 +57,8 @@ def test_slice_without_cells_or_scaffold(tmp_path):
 
 def test_scene_renders_offscreen(tmp_path):
     pytest.importorskip("pyvista")
+    if not _offscreen_works():
+        pytest.skip("no offscreen OpenGL (EGL or OSMesa) on this machine")
     sc = make_scaffold("lattice", 2, 0.4)
     pos, rad, spc = _cells(2000, np.random.default_rng(1), 12e-6)
     png = render_scene(tmp_path / "scene.png", scaffold=sc, positions_m=pos, radii_m=rad,

@@ -1,6 +1,8 @@
 """Scaffold geometry: exact signed distance functions, metrics, voxel and mesh scaffolds, export."""
 
 from porofilm.geometry.base import NO_SCAFFOLD, Scaffold, ScaffoldKernelSpec, ScaffoldMetrics
+from porofilm.geometry.custom import GridScaffold, MeshScaffold, VoxelScaffold
+from porofilm.geometry.export import export_stl, export_vtk
 from porofilm.geometry.families import (
     D_BAR_RANGE,
     FAMILIES,
@@ -13,6 +15,11 @@ from porofilm.geometry.families import (
 __all__ = [
     "D_BAR_RANGE",
     "FAMILIES",
+    "GridScaffold",
+    "MeshScaffold",
+    "VoxelScaffold",
+    "export_stl",
+    "export_vtk",
     "NO_SCAFFOLD",
     "Lattice",
     "Membrane",
