@@ -1,0 +1,46 @@
+"""Bayesian design optimization: design spaces, a BoTorch sampler, Optuna studies, executors.
+
+    from porofilm.optimize import DesignSpace, IntParam, FloatParam, optimize
+
+Names are imported on first use, so that worker processes which only unpickle an objective
+do not load torch.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "DesignSpace": "porofilm.optimize.space",
+    "IntParam": "porofilm.optimize.space",
+    "FloatParam": "porofilm.optimize.space",
+    "family_space": "porofilm.optimize.space",
+    "optimize": "porofilm.optimize.study",
+    "OptimizationResult": "porofilm.optimize.study",
+    "StudyProgress": "porofilm.optimize.study",
+    "evaluation_seed": "porofilm.optimize.study",
+    "open_storage": "porofilm.optimize.study",
+    "BayesianSampler": "porofilm.optimize.sampler",
+    "SamplerSettings": "porofilm.optimize.sampler",
+    "ACQUISITIONS": "porofilm.optimize.sampler",
+    "InlineExecutor": "porofilm.optimize.executors",
+    "ProcessExecutor": "porofilm.optimize.executors",
+    "DaskExecutor": "porofilm.optimize.executors",
+    "TestObjective": "porofilm.optimize.test_functions",
+    "test_space": "porofilm.optimize.test_functions",
+    "TEST_OBJECTIVES": "porofilm.optimize.test_functions",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'porofilm.optimize' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__

@@ -1,0 +1,82 @@
+"""Acquisition functions on BoTorch, for maximization.
+
+With posterior mean mu(x), standard deviation s(x) and incumbent f* (both in objective
+units, maximization):
+
+- ``ei``: EI(x) = (mu - f* - xi) Phi(z) + s phi(z), z = (mu - f* - xi) / s
+  (Mockus 1978; Jones et al. 1998), xi >= 0 trading exploitation for exploration.
+- ``logei``: log EI(x), computed stably far into the tail where EI underflows
+  (Ament et al. 2023, "Unexpected improvements to expected improvement"); same xi.
+- ``ucb``: UCB(x) = mu + kappa s (Srinivas et al. 2010). BoTorch writes it with beta = kappa^2.
+
+With evaluations still running (pending points X_p, shape (p, d)) the Monte-Carlo forms
+qEI, qLogEI and qUCB score x jointly with X_p (Wilson et al. 2018), so a point already
+being evaluated gains nothing and parallel workers get different designs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from botorch.acquisition import (
+    AcquisitionFunction,
+    ExpectedImprovement,
+    LogExpectedImprovement,
+    UpperConfidenceBound,
+    qExpectedImprovement,
+    qLogExpectedImprovement,
+    qUpperConfidenceBound,
+)
+from botorch.models.model import Model
+from botorch.sampling import SobolQMCNormalSampler
+
+from porofilm.validation import check_choice, check_int_range, check_non_negative
+
+ACQUISITION_KINDS = ("logei", "ei", "ucb")
+
+
+@dataclass(frozen=True)
+class AcquisitionSettings:
+    """kind: logei, ei or ucb; xi: EI margin in objective units; kappa: UCB multiplier of s.
+
+    mc_samples: quasi-Monte-Carlo samples of the joint posterior when points are pending.
+    """
+
+    kind: str = "logei"
+    xi: float = 1e-4
+    kappa: float = 2.0
+    mc_samples: int = 256
+
+    def __post_init__(self) -> None:
+        check_choice("acquisition", self.kind, ACQUISITION_KINDS)
+        check_non_negative("xi", self.xi)
+        check_non_negative("kappa", self.kappa)
+        check_int_range("mc_samples", self.mc_samples, 16, 1 << 16)
+
+
+def make_acquisition(
+    model: Model,
+    settings: AcquisitionSettings,
+    best_f: float,
+    pending: torch.Tensor | None = None,
+    seed: int = 0,
+) -> AcquisitionFunction:
+    """The acquisition to maximize over x (shape (b, 1, d) -> (b,)).
+
+    best_f: the incumbent f* in objective units (maximization).
+    pending: designs being evaluated, shape (p, d) in model coordinates, or None.
+    """
+    threshold = float(best_f) + settings.xi
+    if pending is None or pending.numel() == 0:
+        if settings.kind == "logei":
+            return LogExpectedImprovement(model, best_f=threshold)
+        if settings.kind == "ei":
+            return ExpectedImprovement(model, best_f=threshold)
+        return UpperConfidenceBound(model, beta=settings.kappa**2)
+    sampler = SobolQMCNormalSampler(sample_shape=torch.Size([settings.mc_samples]), seed=seed)
+    if settings.kind == "logei":
+        return qLogExpectedImprovement(model, best_f=threshold, sampler=sampler, X_pending=pending)
+    if settings.kind == "ei":
+        return qExpectedImprovement(model, best_f=threshold, sampler=sampler, X_pending=pending)
+    return qUpperConfidenceBound(model, beta=settings.kappa**2, sampler=sampler, X_pending=pending)

@@ -1,0 +1,116 @@
+"""Maximizing an acquisition over a mixed integer-continuous box, integers enumerated.
+
+Every combination of the integer inputs is scored on a common quasi-random set of
+continuous points; the best point of every combination, and the best points overall, start
+a batched L-BFGS-B search over the continuous inputs only, the integer inputs held fixed.
+The integer inputs therefore only ever take admissible values and none is missed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import torch
+from scipy.optimize import minimize
+from scipy.stats import qmc
+
+AcquisitionCallable = Callable[[torch.Tensor], torch.Tensor]
+"""x of shape (b, 1, d) -> values of shape (b,)."""
+
+_CHUNK = 2048
+
+
+def _evaluate(acquisition: AcquisitionCallable, x: torch.Tensor) -> torch.Tensor:
+    with torch.no_grad():
+        return torch.cat([acquisition(chunk.unsqueeze(-2)) for chunk in x.split(_CHUNK)])
+
+
+def maximize_mixed(
+    acquisition: AcquisitionCallable,
+    bounds: torch.Tensor,
+    integer_columns: Sequence[int],
+    integer_grid: torch.Tensor,
+    raw_samples: int = 256,
+    n_restarts: int = 8,
+    seed: int = 0,
+    exclude: torch.Tensor | None = None,
+    exclude_tol: float = 1e-6,
+) -> tuple[torch.Tensor, float]:
+    """The maximizer of ``acquisition`` and its value.
+
+    bounds: (2, d) lower and upper bounds of every input (the integer columns' bounds unused).
+    integer_columns: the columns holding integer inputs, k of them.
+    integer_grid: every admissible combination of their values, shape (m, k) (k may be 0).
+    exclude: points (e, d) the answer must not coincide with (to within ``exclude_tol`` in
+        every coordinate), e.g. pending evaluations; the best other point is returned.
+    Returns x of shape (d,) and the acquisition value there.
+    """
+    dtype = bounds.dtype
+    d = bounds.shape[-1]
+    int_cols = list(integer_columns)
+    cont_cols = [c for c in range(d) if c not in int_cols]
+    m = integer_grid.shape[0]
+    lower, upper = bounds[0, cont_cols], bounds[1, cont_cols]
+
+    if cont_cols:
+        sobol = qmc.Sobol(len(cont_cols), scramble=True, seed=seed).random(raw_samples)
+        cont = lower + torch.as_tensor(sobol, dtype=dtype) * (upper - lower)
+    else:
+        cont = torch.zeros(1, 0, dtype=dtype)
+    n_raw = cont.shape[0]
+    x_raw = torch.empty(m * n_raw, d, dtype=dtype)
+    x_raw[:, cont_cols] = cont.repeat(m, 1)
+    if int_cols:
+        x_raw[:, int_cols] = integer_grid.to(dtype).repeat_interleave(n_raw, dim=0)
+    values = _evaluate(acquisition, x_raw)
+
+    if cont_cols:
+        per_combo = values.reshape(m, n_raw)
+        starts_idx = set((per_combo.argmax(dim=1) + torch.arange(m) * n_raw).tolist())
+        starts_idx.update(values.topk(min(n_restarts, values.numel())).indices.tolist())
+        starts = x_raw[sorted(starts_idx)]
+        refined = _refine(acquisition, starts, cont_cols, lower, upper)
+        candidates = torch.cat([x_raw, refined])
+        values = torch.cat([values, _evaluate(acquisition, refined)])
+    else:
+        candidates = x_raw
+
+    if exclude is not None and exclude.numel():
+        close = (candidates.unsqueeze(1) - exclude.to(dtype).unsqueeze(0)).abs().le(exclude_tol).all(-1).any(-1)
+        values = values.masked_fill(close, -torch.inf)
+    values = torch.nan_to_num(values, nan=-torch.inf)
+    best = int(values.argmax())
+    return candidates[best].clone(), float(values[best])
+
+
+def _refine(
+    acquisition: AcquisitionCallable,
+    starts: torch.Tensor,
+    cont_cols: list[int],
+    lower: torch.Tensor,
+    upper: torch.Tensor,
+) -> torch.Tensor:
+    """Batched L-BFGS-B over the continuous columns of ``starts`` (b, d); others fixed."""
+    b = starts.shape[0]
+    nc = len(cont_cols)
+    fixed = starts.clone()
+
+    def assemble(z: np.ndarray) -> torch.Tensor:
+        x = fixed.clone()
+        x[:, cont_cols] = torch.as_tensor(z, dtype=starts.dtype).reshape(b, nc)
+        return x
+
+    def value_and_grad(z: np.ndarray) -> tuple[float, np.ndarray]:
+        zt = torch.as_tensor(z, dtype=starts.dtype).reshape(b, nc).requires_grad_(True)
+        x = fixed.clone()
+        x[:, cont_cols] = zt
+        values = acquisition(x.unsqueeze(-2))
+        total = -torch.nan_to_num(values, nan=0.0, neginf=-1e30).sum()
+        (grad,) = torch.autograd.grad(total, zt)
+        return float(total.detach()), grad.reshape(-1).numpy().astype(float)
+
+    z0 = starts[:, cont_cols].reshape(-1).numpy()
+    box = list(zip(lower.repeat(b).tolist(), upper.repeat(b).tolist(), strict=True))
+    result = minimize(value_and_grad, z0, jac=True, method="L-BFGS-B", bounds=box, options={"maxiter": 200})
+    return assemble(np.clip(result.x, [lo for lo, _ in box], [hi for _, hi in box]))
