@@ -16,6 +16,7 @@ being evaluated gains nothing and parallel workers get different designs.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import torch
@@ -28,6 +29,7 @@ from botorch.acquisition import (
     qLogExpectedImprovement,
     qUpperConfidenceBound,
 )
+from botorch.exceptions.warnings import NumericsWarning
 from botorch.models.model import Model
 from botorch.sampling import SobolQMCNormalSampler
 
@@ -67,16 +69,20 @@ def make_acquisition(
     best_f: the incumbent f* in objective units (maximization).
     pending: designs being evaluated, shape (p, d) in model coordinates, or None.
     """
-    threshold = float(best_f) + settings.xi
+    threshold = torch.tensor(float(best_f) + settings.xi, dtype=torch.float64)
     if pending is None or pending.numel() == 0:
         if settings.kind == "logei":
             return LogExpectedImprovement(model, best_f=threshold)
         if settings.kind == "ei":
-            return ExpectedImprovement(model, best_f=threshold)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", NumericsWarning)  # plain EI is wanted here
+                return ExpectedImprovement(model, best_f=threshold)
         return UpperConfidenceBound(model, beta=settings.kappa**2)
     sampler = SobolQMCNormalSampler(sample_shape=torch.Size([settings.mc_samples]), seed=seed)
     if settings.kind == "logei":
         return qLogExpectedImprovement(model, best_f=threshold, sampler=sampler, X_pending=pending)
     if settings.kind == "ei":
-        return qExpectedImprovement(model, best_f=threshold, sampler=sampler, X_pending=pending)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NumericsWarning)
+            return qExpectedImprovement(model, best_f=threshold, sampler=sampler, X_pending=pending)
     return qUpperConfidenceBound(model, beta=settings.kappa**2, sampler=sampler, X_pending=pending)

@@ -1,0 +1,168 @@
+"""``porofilm optimize``: run or resume a design study from the command line."""
+
+from __future__ import annotations
+
+import pathlib
+import tomllib
+from typing import Annotated
+
+import typer
+
+from porofilm.errors import InputError
+from porofilm.validation import check_choice, check_int_range
+
+FAMILIES = ("membrane", "lattice", "spheres")
+CLUSTERS = ("slurm", "pbs")
+
+
+def jobqueue_cluster(kind: str, config_path: pathlib.Path | None):
+    """A dask-jobqueue cluster (not yet scaled) from a TOML file's ``[cluster]`` table.
+
+    The table's keys are passed to SLURMCluster or PBSCluster (cores, memory, walltime,
+    queue, account, job_extra_directives, ...); ``jobs`` (default 1) is how many batch jobs
+    to request. Returns (cluster, jobs).
+    """
+    check_choice("cluster", kind, CLUSTERS)
+    options: dict = {}
+    if config_path is not None:
+        try:
+            options = dict(tomllib.loads(pathlib.Path(config_path).read_text()).get("cluster", {}))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise InputError("cluster_config", str(config_path), f"must be a readable TOML file ({exc})") from exc
+    jobs = check_int_range("cluster.jobs", options.pop("jobs", 1), 1, 100_000)
+    options.setdefault("cores", 1)
+    options.setdefault("memory", "4GB")
+    import dask_jobqueue
+
+    cls = dask_jobqueue.SLURMCluster if kind == "slurm" else dask_jobqueue.PBSCluster
+    return cls(**options), jobs, int(options.get("processes", 1))
+
+
+def optimize_command(
+    family: Annotated[str | None, typer.Option(help="Scaffold family: membrane, lattice or spheres.")] = None,
+    objective: Annotated[
+        str | None, typer.Option(help="Built-in test objective instead of a family: branin, hartmann6, branin-mi, hartmann6-noisy.")
+    ] = None,
+    acquisition: Annotated[str, typer.Option(help="logei, ei, ucb, paper-ei or paper-ucb.")] = "logei",
+    budget: Annotated[int, typer.Option(help="Trials in the study (resuming counts those already there).")] = 40,
+    workers: Annotated[int | None, typer.Option(help="Evaluations at once (default 1; on Dask, the cluster's threads).")] = None,
+    dask_scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address, tcp://HOST:PORT.")] = None,
+    cluster: Annotated[str | None, typer.Option(help="Start a dask-jobqueue cluster: slurm or pbs.")] = None,
+    cluster_config: Annotated[pathlib.Path | None, typer.Option(help="TOML file with a [cluster] table of job options.")] = None,
+    storage: Annotated[str | None, typer.Option(help="Optuna storage URL (default sqlite:///OUT/STUDY.db; journal:PATH for a journal file).")] = None,
+    study_name: Annotated[str | None, typer.Option(help="Study name (default FAMILY-ACQUISITION-seedK).")] = None,
+    steps: Annotated[int | None, typer.Option(help="Simulation steps per evaluation (family studies; default the scenario's).")] = None,
+    seed: Annotated[int, typer.Option(help="Study seed: fixes the Sobol start and every evaluation's seed.")] = 0,
+    out: Annotated[pathlib.Path, typer.Option(help="Folder for the study database and run directories.")] = pathlib.Path("studies"),
+    n_init: Annotated[int, typer.Option(help="Scrambled Sobol initial designs.")] = 10,
+    timeout: Annotated[float | None, typer.Option(help="Seconds an evaluation may run before it becomes a FAIL trial.")] = None,
+    quiet: Annotated[bool, typer.Option(help="No progress display.")] = False,
+):
+    """Run or resume a Bayesian design study; run the same command again to resume it."""
+    from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
+    from porofilm.optimize.sampler import ACQUISITIONS
+    from porofilm.optimize.space import family_space
+    from porofilm.optimize.study import optimize
+    from porofilm.optimize.test_functions import TEST_OBJECTIVES, TestObjective, test_space
+
+    if (family is None) == (objective is None):
+        raise InputError("family/objective", (family, objective), "give exactly one of --family or --objective")
+    check_choice("acquisition", acquisition, ACQUISITIONS)
+    check_int_range("budget", budget, 1, 10_000_000)
+    if workers is not None:
+        check_int_range("workers", workers, 1, 4096)
+    if seed < 0:
+        raise InputError("seed", seed, "must be an integer >= 0")
+    if steps is not None:
+        check_int_range("steps", steps, 1, 10**9)
+    if cluster is not None:
+        check_choice("cluster", cluster, CLUSTERS)
+        if dask_scheduler is not None:
+            raise InputError("cluster", cluster, "give either --cluster or --dask-scheduler, not both")
+    out = pathlib.Path(out)
+    if family is not None:
+        check_choice("family", family, FAMILIES)
+        from porofilm.objective import family_objective
+
+        space = family_space(family)
+        fn = family_objective(family, steps=steps, out_root=out / "runs")
+        direction, kind, label, noisy = "maximize", "family", family, True
+    else:
+        check_choice("objective", objective, TEST_OBJECTIVES)
+        space = test_space(objective)
+        fn = TestObjective(objective)
+        direction, kind, label, noisy = "minimize", "test", objective, fn.noisy
+    name = study_name or f"{label}-{acquisition}-seed{seed}"
+    if storage is None:
+        out.mkdir(parents=True, exist_ok=True)
+        storage = f"sqlite:///{out / name}.db"
+
+    executor = None
+    jq_cluster = None
+    if dask_scheduler is not None:
+        executor = DaskExecutor.connect(dask_scheduler, capacity=workers)
+    elif cluster is not None:
+        from distributed import Client
+
+        jq_cluster, jobs, per_job = jobqueue_cluster(cluster, cluster_config)
+        jq_cluster.scale(jobs=jobs)
+        executor = DaskExecutor(Client(jq_cluster), capacity=workers or jobs * per_job, owns_client=True)
+    elif workers is not None and workers > 1 or family is not None or timeout is not None:
+        executor = ProcessExecutor(workers or 1)
+
+    progress, on_progress = _progress_display(quiet, name)
+    try:
+        with progress:
+            result = optimize(
+                fn,
+                space,
+                budget,
+                acquisition=acquisition,
+                seed=seed,
+                storage=storage,
+                workers=executor.capacity if executor is not None else 1,
+                study_name=name,
+                direction=direction,
+                n_init=n_init,
+                noisy=noisy,
+                timeout_s=timeout,
+                executor=executor,
+                study_attrs={"family": label, "steps": steps, "objective_kind": kind},
+                on_progress=on_progress,
+            )
+    finally:
+        if jq_cluster is not None:
+            jq_cluster.close()
+    if not quiet:
+        typer.echo(f"study {name!r} in {storage}: best {result.best_value:.6g} at {result.best_params} (trial {result.best_trial})")
+    return result
+
+
+def _progress_display(quiet: bool, name: str):
+    from contextlib import nullcontext
+
+    if quiet:
+        return nullcontext(), None
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("best {task.fields[best]}  running {task.fields[running]}  failed {task.fields[failed]}"),
+        TimeElapsedColumn(),
+    )
+    task = progress.add_task(name, total=None, best="-", running=0, failed=0)
+
+    def on_progress(state) -> None:
+        best = "-" if state.best_value is None else f"{state.best_value:.6g}"
+        progress.update(
+            task,
+            total=state.budget,
+            completed=state.complete + state.failed,
+            best=best,
+            running=state.running,
+            failed=state.failed,
+        )
+
+    return progress, on_progress

@@ -1,0 +1,86 @@
+import math
+
+import numpy as np
+import pytest
+import torch
+from botorch.utils.testing import MockModel, MockPosterior
+from scipy.stats import norm
+
+from porofilm.optimize.acquisition import AcquisitionSettings, make_acquisition
+from porofilm.optimize.maximize import maximize_mixed
+from porofilm.optimize.sampler import BayesianSampler, SamplerSettings
+from porofilm.optimize.space import DesignSpace, FloatParam, IntParam
+
+DT = torch.float64
+
+
+def _mock(mean: float, std: float) -> MockModel:
+    return MockModel(MockPosterior(mean=torch.tensor([[mean]], dtype=DT), variance=torch.tensor([[std**2]], dtype=DT)))
+
+
+@pytest.mark.parametrize("mean,std,best", [(1.0, 0.5, 0.7), (0.2, 2.0, 1.5), (-3.0, 0.3, 0.0)])
+def test_ei_logei_and_ucb_match_their_closed_forms(mean, std, best):
+    xi, kappa = 0.05, 2.0
+    x = torch.zeros(1, 1, 1, dtype=DT)
+    settings = dict(xi=xi, kappa=kappa)
+    ei = make_acquisition(_mock(mean, std), AcquisitionSettings("ei", **settings), best)(x).item()
+    logei = make_acquisition(_mock(mean, std), AcquisitionSettings("logei", **settings), best)(x).item()
+    ucb = make_acquisition(_mock(mean, std), AcquisitionSettings("ucb", **settings), best)(x).item()
+    z = (mean - best - xi) / std
+    expected_ei = (mean - best - xi) * norm.cdf(z) + std * norm.pdf(z)
+    assert ei == pytest.approx(expected_ei, rel=1e-10)
+    assert logei == pytest.approx(math.log(expected_ei), rel=1e-8)
+    assert ucb == pytest.approx(mean + kappa * std, rel=1e-12)
+
+
+def _bumpy(x: torch.Tensor) -> torch.Tensor:
+    """A mixed-space test acquisition on (n, y): global maximum at n = 7, y = 0.3."""
+    n, y = x[..., 0, 0] * 14 + 1, x[..., 0, 1]
+    main = torch.exp(-((n - 7.2) ** 2) / 2) * torch.exp(-((y - 0.3) ** 2) / 0.02)
+    decoy = 0.9 * torch.exp(-((n - 13) ** 2) / 0.5) * torch.exp(-((y - 0.85) ** 2) / 0.001)
+    return main + decoy + 0.05 * torch.sin(20 * y)
+
+
+def test_integer_enumeration_finds_the_true_maximum_of_a_mixed_space():
+    space = DesignSpace((IntParam("n", 1, 15), FloatParam("y", 0.0, 1.0)))
+    grid = torch.as_tensor(space.integer_grid_unit(), dtype=DT)
+    bounds = torch.tensor([[0.0, 0.0], [1.0, 1.0]], dtype=DT)
+    x, value = maximize_mixed(_bumpy, bounds, space.integer_columns, grid, raw_samples=16, n_restarts=2, seed=3)
+    # Brute force: every integer value on a 1e-5 grid of y.
+    y = torch.linspace(0, 1, 100_001, dtype=DT)
+    best = -math.inf
+    for u in grid[:, 0]:
+        xs = torch.stack([u.expand_as(y), y], -1).unsqueeze(-2)
+        best = max(best, _bumpy(xs).max().item())
+    assert space.from_unit(x.numpy())["n"] == 7
+    assert float(x[0] * 14 + 1) == 7.0  # the integer coordinate sits exactly on its grid
+    assert value == pytest.approx(best, abs=1e-9)
+    assert value >= best - 1e-12
+
+
+def test_pending_points_give_parallel_workers_different_designs():
+    space = DesignSpace((IntParam("n", 1, 15), FloatParam("y", 0.0, 1.0)))
+    rng = np.random.default_rng(0)
+    units = rng.random((12, 2))
+    units[:, 0] = np.round(units[:, 0] * 14) / 14
+    values = -((units[:, 0] - 0.5) ** 2) - (units[:, 1] - 0.4) ** 2
+    for acquisition in ("logei", "ei", "ucb", "paper-ei"):
+        sampler = BayesianSampler(space, SamplerSettings(acquisition=acquisition, n_init=4), seed=0)
+        first = sampler.propose(12, units, values)
+        second = sampler.propose(13, units, values, pending_units=first.unit[None, :])
+        third = sampler.propose(14, units, values, pending_units=np.stack([first.unit, second.unit]))
+        designs = {tuple(p.design.values()) for p in (first, second, third)}
+        assert len(designs) == 3, acquisition
+        assert first.phase == "bo"
+
+
+def test_paper_recipe_floors_a_continuous_integer():
+    space = DesignSpace((IntParam("n_unit", 1, 15), FloatParam("d_bar", 0.1, 0.9)))
+    sampler = BayesianSampler(space, SamplerSettings(acquisition="paper-ei", n_init=2), seed=1)
+    rng = np.random.default_rng(1)
+    units = rng.random((8, 2))
+    values = np.sin(6 * units[:, 0]) + units[:, 1]
+    proposal = sampler.propose(8, units, values)
+    relaxed = sampler.relaxed_values(proposal)["n_unit"]
+    assert 1.0 <= relaxed < 16.0
+    assert proposal.design["n_unit"] == math.floor(relaxed)
