@@ -27,7 +27,7 @@ _EXPORTS = {
     "ProcessExecutor": "porofilm.optimize.executors",
     "DaskExecutor": "porofilm.optimize.executors",
     "TestObjective": "porofilm.optimize.test_functions",
-    "test_space": "porofilm.optimize.test_functions",
+    "objective_space": "porofilm.optimize.test_functions",
     "TEST_OBJECTIVES": "porofilm.optimize.test_functions",
 }
 

@@ -63,7 +63,7 @@ def optimize_command(
     from porofilm.optimize.sampler import ACQUISITIONS
     from porofilm.optimize.space import family_space
     from porofilm.optimize.study import optimize
-    from porofilm.optimize.test_functions import TEST_OBJECTIVES, TestObjective, test_space
+    from porofilm.optimize.test_functions import TEST_OBJECTIVES, TestObjective, objective_space
 
     if (family is None) == (objective is None):
         raise InputError("family/objective", (family, objective), "give exactly one of --family or --objective")
@@ -89,7 +89,7 @@ def optimize_command(
         direction, kind, label, noisy = "maximize", "family", family, True
     else:
         check_choice("objective", objective, TEST_OBJECTIVES)
-        space = test_space(objective)
+        space = objective_space(objective)
         fn = TestObjective(objective)
         direction, kind, label, noisy = "minimize", "test", objective, fn.noisy
     name = study_name or f"{label}-{acquisition}-seed{seed}"

@@ -196,7 +196,7 @@ def _check_and_set_attrs(study, space, acquisition, seed, direction, study_attrs
         raise InputError("direction", direction, f"the existing study is to {study.direction.name.lower()}")
     wanted: dict[str, object] = {"family": None, "steps": None, "objective_kind": "custom"}
     wanted.update(study_attrs or {})
-    wanted.update({"acquisition": acquisition, "seed": seed, "direction": direction, "parameters": list(space.names)})
+    wanted.update({"acquisition": acquisition, "seed": seed, "direction": direction, "parameters": ",".join(space.names)})
     existing = study.user_attrs
     for key in ("acquisition", "seed", "family", "parameters"):
         if key in existing and existing[key] != wanted[key]:

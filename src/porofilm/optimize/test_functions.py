@@ -64,7 +64,7 @@ HARTMANN6_MINIMUM = -3.322368011391339
 BRANIN_MI_MINIMUM = 10 * (1 - 1 / (8 * math.pi)) * math.cos(3.0) + 10
 
 
-def test_space(name: str) -> DesignSpace:
+def objective_space(name: str) -> DesignSpace:
     """The design space of a built-in test objective."""
     check_choice("objective", name, TEST_OBJECTIVES)
     if name == "branin":
@@ -74,7 +74,7 @@ def test_space(name: str) -> DesignSpace:
     return DesignSpace(tuple(FloatParam(f"x{i}", 0.0, 1.0) for i in range(6)))
 
 
-def test_minimum(name: str) -> float:
+def objective_minimum(name: str) -> float:
     """The known global minimum of a test objective (noise-free)."""
     check_choice("objective", name, TEST_OBJECTIVES)
     return {

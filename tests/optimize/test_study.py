@@ -1,0 +1,191 @@
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import optuna
+import pytest
+import typer
+from objectives import SlowBranin, Troublesome
+from optuna.trial import TrialState
+from typer.testing import CliRunner
+
+from porofilm.errors import InputError
+from porofilm.optimize import optimize
+from porofilm.optimize.command import optimize_command
+from porofilm.optimize.executors import ProcessExecutor
+from porofilm.optimize.study import evaluation_seed
+from porofilm.optimize.test_functions import BRANIN_MI_MINIMUM, TestObjective, objective_space
+
+SPACE = objective_space("branin-mi")
+
+
+def _summary(trials):
+    return [(t.number, t.state, t.params, t.value, t.user_attrs.get("seed"), t.user_attrs.get("phase")) for t in trials]
+
+
+def test_sequential_study_finds_the_mixed_integer_optimum_and_records_trials():
+    result = optimize(SlowBranin(), SPACE, 24, seed=5, direction="minimize", noisy=False, n_init=8)
+    assert result.best_value - BRANIN_MI_MINIMUM < 0.05
+    assert result.best_params["n_unit"] in (3, 9)
+    assert [t.number for t in result.trials] == list(range(24))
+    for t in result.trials:
+        assert t.state == TrialState.COMPLETE
+        assert t.user_attrs["seed"] == evaluation_seed(5, t.number)
+        assert t.user_attrs["phase"] == ("sobol" if t.number < 8 else "bo")
+        assert t.user_attrs["run_dir"] == f"runs/{t.user_attrs['seed']}"
+        assert t.user_attrs["wall_s"] >= 0 and t.user_attrs["host"]
+        assert isinstance(t.params["n_unit"], int)
+    attrs = result.study.user_attrs
+    assert attrs["acquisition"] == "logei" and attrs["seed"] == 5 and attrs["direction"] == "minimize"
+    # Same seed, same study; another seed, another Sobol start.
+    again = optimize(SlowBranin(), SPACE, 12, seed=5, direction="minimize", noisy=False, n_init=8)
+    assert _summary(again.trials) == _summary(result.trials[:12])
+    other = optimize(SlowBranin(), SPACE, 3, seed=6, direction="minimize", noisy=False, n_init=8)
+    assert other.trials[0].params != result.trials[0].params
+
+
+def test_failures_become_fail_trials_and_the_study_goes_on():
+    result = optimize(
+        Troublesome(hang_s=60.0),
+        SPACE,
+        16,
+        seed=2,
+        direction="minimize",
+        noisy=False,
+        n_init=6,
+        workers=2,
+        timeout_s=4.0,
+    )
+    trials = result.trials
+    assert len(trials) == 16
+    errors = {t.number: t.user_attrs.get("error") for t in trials if t.state == TrialState.FAIL}
+    assert errors, "the objective fails on a third of the space"
+    for t in trials:
+        if t.params["d_bar"] < 5.0:
+            assert t.state == TrialState.FAIL and "mesh failed" in t.user_attrs["error"]
+        elif t.params["n_unit"] == 14:
+            assert t.state == TrialState.FAIL and "nan" in t.user_attrs["error"]
+        elif t.params["n_unit"] == 15:
+            assert t.state == TrialState.FAIL and "timed out" in t.user_attrs["error"]
+        else:
+            assert t.state == TrialState.COMPLETE and t.value is not None
+    assert sum(t.state == TrialState.COMPLETE for t in trials) >= 5
+    assert result.best_params["d_bar"] >= 5.0
+
+
+_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    sys.path.insert(0, {tests!r})
+    from objectives import SlowBranin
+    from porofilm.optimize import optimize
+    from porofilm.optimize.test_functions import objective_space
+
+    if __name__ == "__main__":
+        optimize(SlowBranin(float(sys.argv[1])), objective_space("branin-mi"), 14, seed=11, storage=sys.argv[2],
+                 workers=2, direction="minimize", noisy=False, n_init=4, study_name="resume")
+    """
+)
+
+
+def test_resume_after_sigkill_continues_the_study_exactly(tmp_path):
+    script = tmp_path / "run_study.py"
+    script.write_text(_SCRIPT.format(tests=os.path.dirname(__file__)))
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    process = subprocess.Popen([sys.executable, str(script), "0.4", url], env=env)
+    deadline = time.monotonic() + 120
+    killed_with = None
+    while time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.2)
+        try:
+            trials = optuna.load_study(study_name="resume", storage=url).get_trials(deepcopy=False)
+        except (KeyError, Exception):
+            continue
+        complete = sum(t.state == TrialState.COMPLETE for t in trials)
+        running = sum(t.state == TrialState.RUNNING for t in trials)
+        if complete >= 6 and running >= 1:
+            os.kill(process.pid, signal.SIGKILL)
+            killed_with = (complete, running)
+            break
+    process.wait(timeout=30)
+    assert killed_with is not None, "the study should have been killed mid-way"
+    before = {t.number: t for t in optuna.load_study(study_name="resume", storage=url).get_trials()}
+    assert any(t.state == TrialState.RUNNING for t in before.values())
+
+    subprocess.run([sys.executable, str(script), "0.0", url], env=env, check=True, timeout=180)
+    after = optuna.load_study(study_name="resume", storage=url).get_trials()
+    assert [t.number for t in after] == list(range(14))
+    assert all(t.state == TrialState.COMPLETE for t in after)
+    for number, old in before.items():
+        if old.state == TrialState.COMPLETE:  # kept, not evaluated again
+            assert after[number].datetime_complete == old.datetime_complete
+        assert after[number].params == old.params
+        assert after[number].user_attrs["seed"] == old.user_attrs["seed"]
+
+    reference = optimize(
+        SlowBranin(), SPACE, 14, seed=11, direction="minimize", noisy=False, n_init=4, executor=ProcessExecutor(2)
+    )
+    assert _summary(after) == _summary(reference.trials)
+
+
+def _cli():
+    app = typer.Typer()
+    app.command("optimize")(optimize_command)
+
+    @app.callback()
+    def main():
+        pass
+
+    return app
+
+
+def test_cli_runs_and_resumes_a_test_study(tmp_path):
+    runner = CliRunner()
+    args = ["optimize", "--objective", "branin", "--budget", "6", "--n-init", "4", "--out", str(tmp_path), "--quiet"]
+    first = runner.invoke(_cli(), args)
+    assert first.exit_code == 0, first.output
+    url = f"sqlite:///{tmp_path / 'branin-logei-seed0.db'}"
+    study = optuna.load_study(study_name="branin-logei-seed0", storage=url)
+    assert len(study.trials) == 6
+    attrs = study.user_attrs
+    assert attrs["family"] == "branin" and attrs["objective_kind"] == "test" and attrs["steps"] is None
+    assert attrs["direction"] == "minimize" and study.direction == optuna.study.StudyDirection.MINIMIZE
+    first_trials = _summary(study.trials)
+    args[4] = "9"
+    second = runner.invoke(_cli(), args)
+    assert second.exit_code == 0, second.output
+    study = optuna.load_study(study_name="branin-logei-seed0", storage=url)
+    assert len(study.trials) == 9 and _summary(study.trials)[:6] == first_trials
+    f = TestObjective("branin")
+    for t in study.trials:
+        assert t.value == pytest.approx(f(t.params, 0))
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["--objective", "branin", "--acquisition", "pi"],
+        ["--objective", "branin", "--budget", "0"],
+        ["--objective", "rosenbrock"],
+        ["--family", "foam"],
+        [],
+        ["--objective", "branin", "--family", "membrane"],
+        ["--objective", "branin", "--workers", "0"],
+    ],
+)
+def test_cli_bad_input_raises_input_error(tmp_path, extra):
+    result = CliRunner().invoke(_cli(), ["optimize", *extra, "--out", str(tmp_path), "--quiet"])
+    assert isinstance(result.exception, InputError), result.output
+
+
+def test_resuming_with_another_acquisition_is_refused(tmp_path):
+    url = f"sqlite:///{tmp_path / 's.db'}"
+    optimize(SlowBranin(), SPACE, 2, seed=0, storage=url, study_name="s", direction="minimize", n_init=2)
+    with pytest.raises(InputError, match="acquisition"):
+        optimize(SlowBranin(), SPACE, 3, acquisition="ucb", seed=0, storage=url, study_name="s", direction="minimize")
+    assert math.isfinite(optuna.load_study(study_name="s", storage=url).best_value)
