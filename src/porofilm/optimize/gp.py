@@ -44,7 +44,8 @@ class GPSettings:
 
     paper: use the seed recipe instead of porofilm's (see the module docstring).
     fixed_noise: noise variance on the standardized scale when ``paper`` is set.
-    fit_restarts: maximum-likelihood fits from different starting points; the best is kept.
+    fit_restarts: maximum-likelihood fits from different starting points; the best is kept
+        (a single fit beyond ``restart_limit`` observations, where the likelihood is sharp).
     min_noise: lower bound of the learned noise variance (standardized scale).
     """
 
@@ -52,6 +53,7 @@ class GPSettings:
     fixed_noise: float = 1e-6
     fit_restarts: int = 2
     min_noise: float = 1e-6
+    restart_limit: int = 100
 
     def __post_init__(self) -> None:
         check_positive("GPSettings.fixed_noise", self.fixed_noise)
@@ -176,7 +178,9 @@ def fit_gp(
     generator = torch.Generator().manual_seed(int(seed))
     initial = {k: v.clone() for k, v in model.state_dict().items()}
     best_state, best_loss = None, math.inf
-    for attempt in range(settings.fit_restarts):
+    n = model.train_inputs[0].shape[-2]
+    restarts = settings.fit_restarts if n <= settings.restart_limit else 1
+    for attempt in range(restarts):
         model.load_state_dict(initial)
         if attempt == 0 and warm_start is not None:
             _load_hyperparameters(model, warm_start)

@@ -112,5 +112,5 @@ def _refine(
 
     z0 = starts[:, cont_cols].reshape(-1).numpy()
     box = list(zip(lower.repeat(b).tolist(), upper.repeat(b).tolist(), strict=True))
-    result = minimize(value_and_grad, z0, jac=True, method="L-BFGS-B", bounds=box, options={"maxiter": 200})
+    result = minimize(value_and_grad, z0, jac=True, method="L-BFGS-B", bounds=box, options={"maxiter": 100})
     return assemble(np.clip(result.x, [lo for lo, _ in box], [hi for _, hi in box]))

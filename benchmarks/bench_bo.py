@@ -1,0 +1,178 @@
+"""Benchmark porofilm's Bayesian optimization against peers on four test problems.
+
+Problems (minimized): Branin, Hartmann6, Branin-MI (n_unit integer in 1..15, d_bar continuous,
+x0 = n_unit - 6) and noisy Hartmann6 (sigma 0.15). Every method starts from the same scrambled
+Sobol designs of each seed, then runs to ``--evals`` evaluations. Printed: the median over
+seeds of log10 simple regret after 10, 20 and 40 evaluations (the noise-free value of the best
+observed design minus the minimum) and the mean seconds per suggestion. Peers, when installed
+(the ``bench`` extra): bayes_opt (its defaults, EI with xi = 1e-4: the seed study's tool) and
+Optuna's GPSampler. Finally the time of one suggestion with ``--large`` observations.
+
+    python benchmarks/bench_bo.py --seeds 20 --evals 40
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+import warnings
+
+import numpy as np
+import torch
+
+from porofilm.optimize.sampler import BayesianSampler, SamplerSettings
+from porofilm.optimize.space import IntParam
+from porofilm.optimize.study import evaluation_seed
+from porofilm.optimize.test_functions import TEST_OBJECTIVES, TestObjective, objective_minimum, objective_space
+
+PORO_METHODS = ("logei", "ei", "ucb", "paper-ei")
+
+
+def _sobol_designs(name: str, seed: int, n_init: int) -> list[dict]:
+    sampler = BayesianSampler(objective_space(name), SamplerSettings(n_init=n_init), seed)
+    return [sampler.sobol_point(k).design for k in range(n_init)]
+
+
+def run_porofilm(name, acquisition, seed, n_init, evals):
+    f, space = TestObjective(name), objective_space(name)
+    sampler = BayesianSampler(space, SamplerSettings(acquisition=acquisition, n_init=n_init, noisy=f.noisy), seed)
+    units, values, designs, times = [], [], [], []
+    for k in range(evals):
+        start = time.perf_counter()
+        proposal = sampler.propose(k, np.array(units).reshape(-1, space.dim), np.array(values))
+        if proposal.phase == "bo":
+            times.append(time.perf_counter() - start)
+        designs.append(proposal.design)
+        units.append(proposal.unit)
+        values.append(-f(proposal.design, evaluation_seed(seed, k)))
+    return designs, [-v for v in values], times
+
+
+def run_random(name, seed, n_init, evals):
+    f, space = TestObjective(name), objective_space(name)
+    rng = np.random.default_rng(seed)
+    designs = _sobol_designs(name, seed, n_init) + [space.from_uniform(rng.random(space.dim)) for _ in range(evals - n_init)]
+    return designs, [f(d, evaluation_seed(seed, k)) for k, d in enumerate(designs)], []
+
+
+def run_bayes_opt(name, seed, n_init, evals):
+    from bayes_opt import BayesianOptimization, acquisition
+
+    f, space = TestObjective(name), objective_space(name)
+    bounds = {p.name: (p.low, p.high + 1 - 1e-9) if isinstance(p, IntParam) else (p.low, p.high) for p in space.params}
+
+    def floor(params):
+        return {p.name: int(math.floor(params[p.name])) if isinstance(p, IntParam) else float(params[p.name]) for p in space.params}
+
+    optimizer = BayesianOptimization(
+        f=None, pbounds=bounds, acquisition_function=acquisition.ExpectedImprovement(xi=1e-4, random_state=seed),
+        random_state=seed, verbose=0, allow_duplicate_points=True,
+    )
+    designs, values, times = [], [], []
+    for k, design in enumerate(_sobol_designs(name, seed, n_init)):
+        relaxed = {p.name: design[p.name] + 0.5 if isinstance(p, IntParam) else design[p.name] for p in space.params}
+        value = f(design, evaluation_seed(seed, k))
+        optimizer.register(params=relaxed, target=-value)
+        designs.append(design), values.append(value)
+    for k in range(n_init, evals):
+        start = time.perf_counter()
+        relaxed = optimizer.suggest()
+        times.append(time.perf_counter() - start)
+        design = floor(relaxed)
+        value = f(design, evaluation_seed(seed, k))
+        optimizer.register(params=relaxed, target=-value)
+        designs.append(design), values.append(value)
+    return designs, values, times
+
+
+def run_optuna_gp(name, seed, n_init, evals):
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    f, space = TestObjective(name), objective_space(name)
+    study = optuna.create_study(sampler=optuna.samplers.GPSampler(seed=seed, n_startup_trials=n_init, deterministic_objective=not f.noisy))
+    for design in _sobol_designs(name, seed, n_init):
+        study.enqueue_trial(design)
+    times = []
+
+    def objective(trial):
+        start = time.perf_counter()
+        design = {
+            p.name: trial.suggest_int(p.name, p.low, p.high) if isinstance(p, IntParam) else trial.suggest_float(p.name, p.low, p.high)
+            for p in space.params
+        }
+        if trial.number >= n_init:
+            times.append(time.perf_counter() - start)
+        return f(design, evaluation_seed(seed, trial.number))
+
+    study.optimize(objective, n_trials=evals)
+    return [t.params for t in study.trials], [t.value for t in study.trials], times
+
+
+def log_regret(name, designs, values, upto):
+    f = TestObjective(name)
+    best = int(np.argmin(values[:upto]))
+    return math.log10(max(f.noise_free(designs[best]) - objective_minimum(name), 1e-12))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--evals", type=int, default=40)
+    parser.add_argument("--n-init", type=int, default=10)
+    parser.add_argument("--problems", nargs="+", default=list(TEST_OBJECTIVES), choices=TEST_OBJECTIVES)
+    parser.add_argument("--methods", nargs="+", default=None)
+    parser.add_argument("--large", type=int, default=500, help="observations for the timing of one suggestion (0: skip)")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    warnings.simplefilter("ignore")
+
+    methods = {m: (lambda n, s, i, e, m=m: run_porofilm(n, m, s, i, e)) for m in PORO_METHODS}
+    methods["random"] = run_random
+    try:
+        import bayes_opt  # noqa: F401
+
+        methods["bayes_opt"] = run_bayes_opt
+    except ImportError:
+        print("bayes_opt not installed: skipped (pip install '.[bench]')")
+    methods["optuna-gp"] = run_optuna_gp
+    if args.methods:
+        methods = {k: v for k, v in methods.items() if k in args.methods}
+
+    checkpoints = [c for c in (10, 20, 40) if c <= args.evals]
+    print(f"median log10 simple regret over {args.seeds} seeds, {args.n_init} Sobol points, then BO; s/suggestion")
+    for name in args.problems:
+        print(f"\n{name}")
+        print(f"  {'method':<10}" + "".join(f"{'@' + str(c):>9}" for c in checkpoints) + f"{'s/sugg':>9}")
+        for method, run in methods.items():
+            regrets = {c: [] for c in checkpoints}
+            times = []
+            for seed in range(args.seeds):
+                designs, values, t = run(name, seed, args.n_init, args.evals)
+                times += t
+                for c in checkpoints:
+                    regrets[c].append(log_regret(name, designs, values, c))
+            row = "".join(f"{np.median(regrets[c]):9.2f}" for c in checkpoints)
+            print(f"  {method:<10}{row}{np.mean(times) if times else 0.0:9.3f}", flush=True)
+
+    if args.large:
+        print(f"\nseconds for one suggestion with {args.large} observations (median of 3)")
+        for name in ("branin-mi", "hartmann6-noisy"):
+            f, space = TestObjective(name), objective_space(name)
+            rng = np.random.default_rng(0)
+            designs = [space.from_uniform(u) for u in rng.random((args.large, space.dim))]
+            values = np.array([-f(d, k) for k, d in enumerate(designs)])
+            for acquisition in ("logei", "paper-ei"):
+                sampler = BayesianSampler(space, SamplerSettings(acquisition=acquisition, noisy=f.noisy), 0)
+                units = np.array([sampler.unit_of(d) for d in designs])
+                elapsed = []
+                for k in range(3):
+                    start = time.perf_counter()
+                    sampler.propose(args.large + k, units, values)
+                    elapsed.append(time.perf_counter() - start)
+                print(f"  {name:<16}{acquisition:<10}{np.median(elapsed):8.2f} s")
+
+
+if __name__ == "__main__":
+    main()
