@@ -105,7 +105,9 @@ def _run_with_progress(simulation, target: int):
 
 def _register_commands() -> None:
     from porofilm.analysis.command import characterize_command, report_command
+    from porofilm.optimize.command import optimize_command
 
+    app.command("optimize")(optimize_command)
     app.command("report")(report_command)
     app.command("characterize")(characterize_command)
 

@@ -19,13 +19,13 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     mass = np.array(m)
     shell = np.array(eps_mass)
     spec = np.array(species, dtype=np.int8)
-    offsets = np.array([0, 1, 2])
-    indices = np.array([1, 0])
+    offsets = np.array([0, 1, 1])
+    indices = np.array([1], dtype=np.int32)
     forces = np.zeros((2, 3))
     p = MechanicsParams()
     fk.pair_forces(positions, velocities, radius, outer, mass, shell, spec, offsets, indices, 2,
                    np.array([50e-6] * 3), np.array([True, True, False]), p.contact_stiffness_n_m,
-                   p.contact_damping_per_s, ke, adhesion_reach, forces)
+                   p.contact_damping_per_s, ke, adhesion_reach, forces, np.zeros((2, 2, 3)))
     return forces
 
 
@@ -120,7 +120,7 @@ def test_neighbour_list_finds_exactly_the_pairs_in_range(rng=np.random.default_r
     delta = positions[:, None, :] - positions[None, :, :]
     delta[..., 0] -= box[0] * np.round(delta[..., 0] / box[0])
     distance = np.linalg.norm(delta, axis=-1)
-    expected = (distance < radius[:, None] + radius[None, :] + reach) & ~np.eye(n, dtype=bool)
+    expected = np.triu(distance < radius[:, None] + radius[None, :] + reach, k=1)
     found = np.zeros((n, n), dtype=bool)
     for i in range(n):
         found[i, indices[offsets[i]:offsets[i + 1]]] = True

@@ -36,13 +36,19 @@ def test_growing_cells_never_sink_into_the_scaffold(constant_field):
     )
     scaffold = make_scaffold("spheres", 2, 1.0, box_m=BOX, material_z_m=MATERIAL)
     sim = Simulation(scenario, nutrient_field=constant_field((4, 4, 4)), scaffold=scaffold)
-    deepest = []
+    deepest, typical = [], []
     for stop in range(100, 2001, 100):
         sim.run(until_step=stop)
         s = scaffold.sdf(sim.state.live("positions"))
-        deepest.append(np.max(sim.state.live("radius") - s))
+        overlap = sim.state.live("radius") - s
+        deepest.append(overlap.max())
+        typical.append(np.quantile(overlap, 0.99))
     assert sim.state.count > 1000
     touching = scaffold.sdf(sim.state.live("positions")) < sim.state.live("radius")
     assert touching.sum() > 20  # the colony is pressed against the spheres
-    # overlap with solid is at most one growth step's swelling of a radius (as at the walls)
-    assert max(deepest) < 0.1 * 0.72e-6
+    # no centre ever lies inside solid; a particle squeezed into a throat narrower than itself
+    # (touching spheres) overlaps both sides, otherwise overlap is at most one growth step's
+    # swelling of a radius, as at the walls
+    assert min(scaffold.sdf(sim.state.live("positions"))) > 0
+    assert max(deepest) < 0.72e-6
+    assert max(typical) < 0.1 * 0.72e-6

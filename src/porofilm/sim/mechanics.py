@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from porofilm.scenario import Scenario
@@ -30,6 +31,7 @@ class Mechanics:
         self.indices = np.zeros(0, dtype=np.int32)
         self.reference = np.zeros((0, 3))
         self.builds = 0
+        self.force_buffers = np.zeros((numba.get_num_threads(), 0, 3))
         self._widest = 28
 
     def interaction_reach(self, state: ParticleState) -> float:
@@ -79,11 +81,13 @@ class Mechanics:
         """Contact, adhesion, walls, anchoring, drag and scaffold contact into state.forces."""
         params = self.scenario.mechanics
         n = state.count
+        if self.force_buffers.shape[1] < n:
+            self.force_buffers = np.zeros((self.force_buffers.shape[0], state.capacity, 3))
         force_kernels.pair_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
             state.eps_mass, state.species, self.offsets, self.indices, n, self.box, self.periodic,
             params.contact_stiffness_n_m, params.contact_damping_per_s, params.adhesion_stiffness_per_s2,
-            self.adhesion_reach, state.forces,
+            self.adhesion_reach, state.forces, self.force_buffers,
         )
         force_kernels.wall_and_body_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,

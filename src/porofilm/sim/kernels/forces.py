@@ -19,12 +19,54 @@ def adhesion_mass(species, mass, eps_mass, i):
     return mass[i] if species[i] == 1 else eps_mass[i]
 
 
+@njit(cache=True, inline="always")
+def _pair_force(
+    i, j, positions, velocities, radius, outer_radius, mass, eps_mass, species, box, periodic,
+    contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+):
+    """Force on i from j (N); the force on j is its negative."""
+    dx = minimum_image(positions[i, 0] - positions[j, 0], box[0], periodic[0])
+    dy = minimum_image(positions[i, 1] - positions[j, 1], box[1], periodic[1])
+    dz = positions[i, 2] - positions[j, 2]
+    dsq = dx * dx + dy * dy + dz * dz
+    radsum = radius[i] + radius[j]
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    if dsq < radsum * radsum:
+        d = math.sqrt(dsq)
+        rinv = 1.0 / d
+        vn = (
+            (velocities[i, 0] - velocities[j, 0]) * dx
+            + (velocities[i, 1] - velocities[j, 1]) * dy
+            + (velocities[i, 2] - velocities[j, 2]) * dz
+        ) * rinv
+        meff = mass[i] * mass[j] / (mass[i] + mass[j])
+        scale = (contact_stiffness * (radsum - d) - meff * contact_damping * vn) * rinv
+        fx = scale * dx
+        fy = scale * dy
+        fz = scale * dz
+    outer_sum = outer_radius[i] + outer_radius[j]
+    if dsq > outer_sum * outer_sum and dsq < 4.0 * outer_sum * outer_sum:
+        reach = radsum + adhesion_reach
+        if dsq < reach * reach:
+            binding = adhesion_mass(species, mass, eps_mass, i) + adhesion_mass(species, mass, eps_mass, j)
+            if binding > 0.0:
+                d = math.sqrt(dsq)
+                scale = -binding * adhesion_stiffness * (d - outer_sum) / d
+                fx += scale * dx
+                fy += scale * dy
+                fz += scale * dz
+    return fx, fy, fz
+
+
 @njit(cache=True, parallel=True)
 def pair_forces(
     positions, velocities, radius, outer_radius, mass, eps_mass, species, offsets, indices, count,
     box, periodic, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach, forces,
+    buffers,
 ):
-    """Hookean normal contact on inner radii plus EPS adhesion on outer radii, from a full list.
+    """Hookean normal contact on inner radii plus EPS adhesion on outer radii, from a half list.
 
     Contact (LAMMPS gran/hooke, normal part): for overlap delta = r_i + r_j - d > 0,
     F_i = (k_n delta - m_eff gamma_n v_n) n_ij, m_eff = m_i m_j / (m_i + m_j),
@@ -34,52 +76,45 @@ def pair_forces(
     binding EPS mass (:func:`adhesion_mass`). ``adhesion_reach`` is NUFEB's neighbour skin
     (adhesion acts only on listed pairs); pass infinity to drop that limit.
     Units: k_n N/m, gamma_n 1/s, k_e 1/s^2.
+    Each thread t takes a contiguous block of rows and accumulates F_i and -F_i on j into
+    ``buffers[t]`` (threads, >= count, 3); the blocks are then summed in a fixed order, so the
+    result depends only on the positions and the thread count.
     """
+    threads = buffers.shape[0]
+    block = (count + threads - 1) // threads
+    for t in prange(threads):
+        buffer = buffers[t]
+        for i in range(count):
+            buffer[i, 0] = 0.0
+            buffer[i, 1] = 0.0
+            buffer[i, 2] = 0.0
+        for i in range(t * block, min(count, (t + 1) * block)):
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            for q in range(offsets[i], offsets[i + 1]):
+                j = indices[q]
+                gx, gy, gz = _pair_force(
+                    i, j, positions, velocities, radius, outer_radius, mass, eps_mass, species, box, periodic,
+                    contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+                )
+                fx += gx
+                fy += gy
+                fz += gz
+                buffer[j, 0] -= gx
+                buffer[j, 1] -= gy
+                buffer[j, 2] -= gz
+            buffer[i, 0] += fx
+            buffer[i, 1] += fy
+            buffer[i, 2] += fz
     for i in prange(count):
         fx = 0.0
         fy = 0.0
         fz = 0.0
-        xi = positions[i, 0]
-        yi = positions[i, 1]
-        zi = positions[i, 2]
-        ri = radius[i]
-        Ri = outer_radius[i]
-        mi = mass[i]
-        ei = adhesion_mass(species, mass, eps_mass, i)
-        for q in range(offsets[i], offsets[i + 1]):
-            j = indices[q]
-            dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
-            dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
-            dz = zi - positions[j, 2]
-            dsq = dx * dx + dy * dy + dz * dz
-            radsum = ri + radius[j]
-            if dsq < radsum * radsum:
-                d = math.sqrt(dsq)
-                rinv = 1.0 / d
-                nx = dx * rinv
-                ny = dy * rinv
-                nz = dz * rinv
-                vn = (
-                    (velocities[i, 0] - velocities[j, 0]) * nx
-                    + (velocities[i, 1] - velocities[j, 1]) * ny
-                    + (velocities[i, 2] - velocities[j, 2]) * nz
-                )
-                meff = mi * mass[j] / (mi + mass[j])
-                magnitude = contact_stiffness * (radsum - d) - meff * contact_damping * vn
-                fx += magnitude * nx
-                fy += magnitude * ny
-                fz += magnitude * nz
-            outer_sum = Ri + outer_radius[j]
-            if dsq > outer_sum * outer_sum and dsq < 4.0 * outer_sum * outer_sum:
-                reach = radsum + adhesion_reach
-                if dsq < reach * reach:
-                    binding = ei + adhesion_mass(species, mass, eps_mass, j)
-                    if binding > 0.0:
-                        d = math.sqrt(dsq)
-                        magnitude = -binding * adhesion_stiffness * (d - outer_sum) / d
-                        fx += magnitude * dx
-                        fy += magnitude * dy
-                        fz += magnitude * dz
+        for t in range(threads):
+            fx += buffers[t, i, 0]
+            fy += buffers[t, i, 1]
+            fz += buffers[t, i, 2]
         forces[i, 0] = fx
         forces[i, 1] = fy
         forces[i, 2] = fz

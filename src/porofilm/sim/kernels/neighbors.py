@@ -1,4 +1,4 @@
-"""Cell lists and Verlet neighbour lists (full, CSR layout) for spheres in a box.
+"""Cell lists and Verlet neighbour lists (half: each pair once, CSR layout) for spheres in a box.
 
 Axes x and y may be periodic (minimum image); z is always bounded by walls. A pair (i, j) is
 listed when its centre distance is below ``radius[i] + radius[j] + reach`` where ``reach`` is
@@ -98,7 +98,7 @@ def _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, 
                         dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
                         dz = zi - positions[j, 2]
                         cut = ri + radius[j]
-                        if dx * dx + dy * dy + dz * dz < cut * cut and j != i:
+                        if j > i and dx * dx + dy * dy + dz * dz < cut * cut:
                             if found < width:
                                 table[i, found] = j
                             found += 1
@@ -114,7 +114,7 @@ def _compress(table, counts, offsets, indices):
 
 
 def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach, width_hint=32):
-    """Full neighbour list in CSR form: neighbours of i are indices[offsets[i]:offsets[i+1]].
+    """Half neighbour list in CSR form: the neighbours j > i of i are indices[offsets[i]:offsets[i+1]].
 
     positions (count, 3) m sorted by cell; radius (count,) m; keys (count,) sorted cell keys;
     starts from :func:`cell_starts`; n_cells (3,) int64; box (3,) m; periodic (3,) bool.

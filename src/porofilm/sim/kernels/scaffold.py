@@ -9,7 +9,15 @@ from __future__ import annotations
 
 from numba import njit, prange
 
-from porofilm.geometry.kernels import sdf_and_gradient
+
+@njit(cache=True, inline="always")
+def _signed_distance(code, params, grid, grid_origin, grid_spacing, x, y, z):
+    # the analytic families skip the grid arrays, which cost ~30 ns a call in numba
+    if code == CODE_GRID:
+        return sdf_and_gradient(code, params, grid, grid_origin, grid_spacing, x, y, z)
+    return analytic_sdf_and_gradient(code, params, x, y, z)
+
+from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient, sdf_and_gradient
 
 
 @njit(cache=True, parallel=True)
@@ -19,7 +27,7 @@ def scaffold_forces(
 ):
     """Add the scaffold contact force to ``forces``; store each particle's s in signed_distance."""
     for i in prange(count):
-        s, gx, gy, gz = sdf_and_gradient(
+        s, gx, gy, gz = _signed_distance(
             code, params, grid, grid_origin, grid_spacing, positions[i, 0], positions[i, 1], positions[i, 2]
         )
         signed_distance[i] = s
@@ -44,7 +52,7 @@ def project_out_of_solid(positions, radius, count, code, params, grid, grid_orig
     for i in prange(count):
         r = radius[i]
         for _ in range(4):
-            s, gx, gy, gz = sdf_and_gradient(
+            s, gx, gy, gz = _signed_distance(
                 code, params, grid, grid_origin, grid_spacing, positions[i, 0], positions[i, 1], positions[i, 2]
             )
             if s >= depth_fraction * r:
