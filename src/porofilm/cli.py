@@ -24,12 +24,6 @@ def root() -> None:
     """porofilm: design porous scaffolds that steer biofilm growth."""
 
 
-def fail_on_input_error(error: InputError) -> None:
-    """Print the error and exit with code 2 (bad input)."""
-    typer.echo(f"error: {error}", err=True)
-    raise typer.Exit(code=2)
-
-
 @app.command()
 def simulate(
     scenario: Annotated[str, typer.Option(help="named scenario or TOML file")] = "unconfined",
@@ -49,31 +43,24 @@ def simulate(
     from porofilm.scenario import load_scenario
     from porofilm.sim.simulation import Simulation
 
-    try:
-        if resume is not None:
-            if not (resume / "checkpoint.h5").exists():
-                raise InputError("resume", str(resume), "must be a run directory holding checkpoint.h5")
-            simulation = Simulation.resume(resume)
-            target = steps if steps is not None else simulation.scenario.steps
-        else:
-            base = load_scenario(scenario)
-            chosen = with_overrides(
-                base, steps=steps, seed=seed, family=family, n_unit=n_unit, d_bar=d_bar,
-                scaffold_file=str(scaffold) if scaffold else None, nutrient_mode=nutrients,
-                inoculum_count=inoculum,
-            )
-            out_dir = out or Path("runs") / chosen.name
-            if (out_dir / "checkpoint.h5").exists():
-                raise InputError("out", str(out_dir), "already holds a run: use --resume DIR or another --out")
-            simulation = prepare(chosen, out_dir)
-            target = chosen.steps
-    except InputError as error:
-        fail_on_input_error(error)
-    try:
-        summary = _run_with_progress(simulation, target)
-    except SimulationError as error:
-        typer.echo(f"simulation stopped: {error}", err=True)
-        raise typer.Exit(code=1)
+    if resume is not None:
+        if not (resume / "checkpoint.h5").exists():
+            raise InputError("resume", str(resume), "must be a run directory holding checkpoint.h5")
+        simulation = Simulation.resume(resume)
+        target = steps if steps is not None else simulation.scenario.steps
+    else:
+        base = load_scenario(scenario)
+        chosen = with_overrides(
+            base, steps=steps, seed=seed, family=family, n_unit=n_unit, d_bar=d_bar,
+            scaffold_file=str(scaffold) if scaffold else None, nutrient_mode=nutrients,
+            inoculum_count=inoculum,
+        )
+        out_dir = out or Path("runs") / chosen.name
+        if (out_dir / "checkpoint.h5").exists():
+            raise InputError("out", str(out_dir), "already holds a run: use --resume DIR or another --out")
+        simulation = prepare(chosen, out_dir)
+        target = chosen.steps
+    summary = _run_with_progress(simulation, target)
     typer.echo(json.dumps(summary.to_dict(), indent=2))
 
 
@@ -116,7 +103,15 @@ _register_commands()
 
 
 def main() -> None:
-    app()
+    """Entry point: bad input exits with code 2, a run that blew up with code 1."""
+    try:
+        app()
+    except InputError as error:
+        typer.echo(f"error: {error}", err=True)
+        sys.exit(2)
+    except SimulationError as error:
+        typer.echo(f"simulation stopped: {error}", err=True)
+        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -127,6 +127,8 @@ def characterize_command(
     replicates: Annotated[int, typer.Option(help="Runs per design.")] = 1,
     steps: Annotated[int | None, typer.Option(help="Steps per run (default: the scenario's).")] = None,
     out_root: Annotated[Path, typer.Option(help="Where the runs' output directories go.")] = Path("runs"),
+    scenario: Annotated[str | None, typer.Option(
+        help="Base scenario (named or TOML) whose box and physics the runs use (default: the family's).")] = None,
 ) -> None:
     """Simulate the objective along one design variable with the other fixed."""
     from porofilm.analysis.characterize import characterization_designs, characterize
@@ -139,6 +141,6 @@ def characterize_command(
         f"characterize-{family}-" + "-".join(f"{k}{v:g}" for k, v in fixed.items()) + f"-{sweep_spec[0]}")
     from porofilm.objective import family_objective
 
-    objective = family_objective(family, steps=steps, out_root=out_root)
+    objective = family_objective(family, steps=steps, out_root=out_root, scenario=scenario)
     study = characterize(objective, family, fixed, sweep_spec, storage, name, seed, replicates)
     typer.echo(f"stored {len(study.trials)} runs in study {name}")

@@ -57,6 +57,8 @@ def optimize_command(
     n_init: Annotated[int, typer.Option(help="Scrambled Sobol initial designs.")] = 10,
     timeout: Annotated[float | None, typer.Option(help="Seconds an evaluation may run before it becomes a FAIL trial.")] = None,
     quiet: Annotated[bool, typer.Option(help="No progress display.")] = False,
+    scenario: Annotated[str | None, typer.Option(
+        help="Base scenario (named or TOML) of family studies (default: the family's, the paper's box).")] = None,
 ):
     """Run or resume a Bayesian design study; run the same command again to resume it."""
     from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
@@ -85,7 +87,7 @@ def optimize_command(
         from porofilm.objective import family_objective
 
         space = family_space(family)
-        fn = family_objective(family, steps=steps, out_root=out / "runs")
+        fn = family_objective(family, steps=steps, out_root=out / "runs", scenario=scenario)
         direction, kind, label, noisy = "maximize", "family", family, True
     else:
         check_choice("objective", objective, TEST_OBJECTIVES)

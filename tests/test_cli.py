@@ -1,0 +1,65 @@
+"""The command line: bad input is refused with exit code 2 and nothing is written."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+BAD_SCENARIOS = {
+    "unknown field": ("[box]\nlx_m = 5e-5\nwidth = 3\n", "box.width"),
+    "negative radius": ("[cells]\ninitial_diameter_m = -1e-6\n", "cells.initial_diameter_m"),
+    "box smaller than a cell": ("[box]\nlx_m = 1e-6\n", "box.lx_m"),
+    "inoculum outside the box": (
+        "[inoculum]\ncells = [[1e-5, 1e-5, 9e-5]]\n", "inoculum.cells[0][z]",
+    ),
+    "grid not cubic": ("[grid]\nshape = [30, 20, 30]\n", "grid.shape"),
+    "bad nutrient mode": ("[nutrients]\nmode = \"fast\"\n", "nutrients.mode"),
+}
+
+
+def porofilm(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "porofilm.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
+def test_bad_scenario_exits_2_naming_the_field(tmp_path, case):
+    text, field = BAD_SCENARIOS[case]
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    result = porofilm("simulate", "--scenario", str(path), "--out", str(out))
+    assert result.returncode == 2, result.stderr
+    assert field in result.stderr
+    assert "invalid" in result.stderr
+    assert not out.exists()
+
+
+def test_bad_design_exits_2_with_the_allowed_range(tmp_path):
+    result = porofilm("simulate", "--family", "lattice", "--n-unit", "3", "--d-bar", "0.8", "--out", str(tmp_path / "o"))
+    assert result.returncode == 2
+    assert "d_bar" in result.stderr and "0.1" in result.stderr and "0.5" in result.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_simulate_writes_summary_and_resumes(tmp_path):
+    scenario = tmp_path / "tiny.toml"
+    scenario.write_text(
+        'name = "tiny"\nsteps = 200\nseed = 3\n[box]\nlx_m = 1e-5\nly_m = 1e-5\nlz_m = 1e-5\n'
+        "[regions]\ninitial_z_m = [0.0, 2e-6]\nmaterial_z_m = [2e-6, 6e-6]\nobjective_z_m = [6e-6, 1e-5]\n"
+        "[inoculum]\ncount = 10\nregion_z_m = [0.0, 2e-6]\n[grid]\nshape = [2, 2, 2]\n"
+        '[nutrients]\nmode = "uniform"\n[output]\ncheckpoint_every = 100\n'
+    )
+    out = tmp_path / "run"
+    first = porofilm("simulate", "--scenario", str(scenario), "--out", str(out))
+    assert first.returncode == 0, first.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["steps"] == 200 and summary["n_het"] + summary["n_eps"] >= 10
+    assert summary["particle_steps"] >= 200 * 10
+    again = porofilm("simulate", "--scenario", str(scenario), "--out", str(out))
+    assert again.returncode == 2 and "--resume" in again.stderr
+    longer = porofilm("simulate", "--resume", str(out), "--steps", "300")
+    assert longer.returncode == 0, longer.stderr
+    assert json.loads((out / "summary.json").read_text())["steps"] == 300
+    rows = (out / "timeseries.csv").read_text().strip().splitlines()
+    assert [r.split(",")[0] for r in rows[1:]] == ["0", "100", "200", "300"]
