@@ -90,6 +90,37 @@ def _run_with_progress(simulation, target: int):
         return simulation.run(until_step=target, progress=update)
 
 
+@app.command()
+def reproduce(
+    scale: Annotated[str, typer.Option(help="quick (minutes, a scaled box) or paper (the paper's budgets and runs)")] = "quick",
+    workers: Annotated[int, typer.Option(help="simulations at once")] = 1,
+    dask_scheduler: Annotated[Optional[str], typer.Option(help="Dask scheduler address tcp://HOST:PORT")] = None,
+    out: Annotated[Path, typer.Option(help="output directory (rerun to resume)")] = Path("reproduction"),
+) -> None:
+    """Reproduce the design study: studies, sweeps, unconfined references, then one report."""
+    from porofilm.reproduce import reproduce as run_reproduction
+
+    index = run_reproduction(scale, out, workers=workers, dask_scheduler=dask_scheduler, say=_say)
+    typer.echo(f"report: {index}")
+
+
+@app.command()
+def demo(
+    out: Annotated[Path, typer.Option(help="output directory (rerun to resume)")] = Path("demo"),
+    budget: Annotated[int, typer.Option(help="trials of the membrane study")] = 10,
+    workers: Annotated[int, typer.Option(help="simulations at once")] = 1,
+) -> None:
+    """A small membrane study on the quick scenario with SQLite storage, then its report."""
+    from porofilm.reproduce import demo as run_demo
+
+    index = run_demo(out, budget=budget, workers=workers, say=_say)
+    typer.echo(f"report: {index}")
+
+
+def _say(message: str) -> None:
+    typer.echo(f"[porofilm] {message}", err=True)
+
+
 def _register_commands() -> None:
     from porofilm.analysis.command import characterize_command, report_command
     from porofilm.optimize.command import optimize_command

@@ -1,0 +1,216 @@
+"""The design study end to end: studies, sweeps, references, comparison, one report.
+
+``reproduce`` runs what Zhai & Yeo (2023) ran, at the paper's scale or at a quick one:
+membrane with EI and with UCB, lattice and spheres with EI; characterization sweeps around each
+family's best design and at the paper's control values; unconfined growth with replicates; the
+best membrane against unconfined growth; then ``build_report``. Every piece lives in one SQLite
+study file and in run directories under ``out``, so running the same command again resumes: a
+finished trial or run is read back, an interrupted one continues.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from porofilm.validation import check_choice, check_int_range
+
+
+@dataclass(frozen=True)
+class StudyPlan:
+    """One Bayesian study of a reproduction."""
+
+    family: str
+    acquisition: str
+    budget: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.family}-{self.acquisition}"
+
+
+@dataclass(frozen=True)
+class ReproductionPlan:
+    """Budgets, run lengths and sweeps of one reproduction scale."""
+
+    scale: str
+    scenario: str | None
+    steps: int | None
+    studies: tuple[StudyPlan, ...]
+    n_init: int
+    unconfined_replicates: int
+    profile_step: int
+    sweep_points: int
+    control_sweeps: tuple[tuple[str, dict, tuple[str, tuple[float, ...]]], ...] = field(default=())
+
+
+PLANS = {
+    "paper": ReproductionPlan(
+        scale="paper", scenario=None, steps=None,
+        studies=(StudyPlan("membrane", "ei", 500), StudyPlan("membrane", "ucb", 500),
+                 StudyPlan("lattice", "ei", 300), StudyPlan("spheres", "ei", 500)),
+        n_init=10, unconfined_replicates=5, profile_step=12000, sweep_points=9,
+        control_sweeps=(("membrane", {"n_unit": 15}, ("d_bar", (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9))),),
+    ),
+    "quick": ReproductionPlan(
+        scale="quick", scenario="quick", steps=None,
+        studies=(StudyPlan("membrane", "ei", 24), StudyPlan("membrane", "ucb", 24),
+                 StudyPlan("lattice", "ei", 16), StudyPlan("spheres", "ei", 20)),
+        n_init=8, unconfined_replicates=3, profile_step=2800, sweep_points=5,
+        control_sweeps=(("membrane", {"n_unit": 15}, ("d_bar", (0.1, 0.3, 0.5, 0.7, 0.9))),),
+    ),
+}
+
+Progress = Callable[[str], None]
+
+
+def _executor(workers: int, dask_scheduler: str | None):
+    from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
+
+    if dask_scheduler is not None:
+        return DaskExecutor.connect(dask_scheduler, capacity=workers if workers > 1 else None)
+    return ProcessExecutor(workers)
+
+
+def _sweep_values(low: float, high: float, count: int, integer: bool) -> tuple:
+    import numpy as np
+
+    values = np.linspace(low, high, count)
+    if integer:
+        return tuple(sorted({int(round(v)) for v in values}))
+    return tuple(round(float(v), 4) for v in values)
+
+
+def run_studies(plan: ReproductionPlan, out: Path, storage: str, workers: int, dask_scheduler: str | None,
+                seed: int, say: Progress) -> dict[str, object]:
+    """Run (or resume) every Bayesian study of the plan; returns results by study name."""
+    from porofilm.objective import family_objective
+    from porofilm.optimize import family_space, optimize
+
+    results = {}
+    for study in plan.studies:
+        say(f"study {study.name}: {study.budget} trials")
+        objective = family_objective(study.family, steps=plan.steps, out_root=out / "runs", scenario=plan.scenario)
+        executor = _executor(workers, dask_scheduler)
+        try:
+            results[study.name] = optimize(
+                objective, family_space(study.family), study.budget, acquisition=study.acquisition, seed=seed,
+                storage=storage, workers=executor.capacity, study_name=study.name, n_init=plan.n_init,
+                executor=executor,
+                study_attrs={"family": study.family, "steps": plan.steps, "objective_kind": "family",
+                             "scale": plan.scale},
+            )
+        finally:
+            close = getattr(executor, "close", None)
+            if close is not None:
+                close()
+    return results
+
+
+def run_sweeps(plan: ReproductionPlan, out: Path, storage: str, results: dict, seed: int, say: Progress) -> None:
+    """Characterization sweeps around each family's best design, and the paper's controls."""
+    from porofilm.analysis.characterize import characterize
+    from porofilm.analysis.design_space import family_bounds
+    from porofilm.objective import family_objective
+
+    sweeps = list(plan.control_sweeps)
+    seen_families = set()
+    for study in plan.studies:
+        if study.family in seen_families or results.get(study.name) is None:
+            continue
+        seen_families.add(study.family)
+        best = results[study.name].best_params
+        if not best:
+            continue
+        bounds = family_bounds(study.family)
+        sweeps.append((study.family, {"d_bar": float(best["d_bar"])},
+                       ("n_unit", _sweep_values(bounds.n_min, bounds.n_max, plan.sweep_points, True))))
+        sweeps.append((study.family, {"n_unit": int(best["n_unit"])},
+                       ("d_bar", _sweep_values(bounds.d_min, bounds.d_max, plan.sweep_points, False))))
+    for family, fixed, sweep in sweeps:
+        label = "-".join(f"{k}{v:g}" for k, v in fixed.items())
+        name = f"characterize-{family}-{label}-{sweep[0]}"
+        say(f"sweep {name}: {len(sweep[1])} designs")
+        objective = family_objective(family, steps=plan.steps, out_root=out / "runs", scenario=plan.scenario)
+        characterize(objective, family, fixed, sweep, storage, name, seed=seed)
+
+
+def run_unconfined(plan: ReproductionPlan, out: Path, seed: int, say: Progress) -> list[Path]:
+    """Unconfined growth with replicate seeds; returns the run directories."""
+    from porofilm.runs import run_scenario, with_overrides
+    from porofilm.scenario import load_scenario
+
+    base = load_scenario(plan.scenario or "unconfined")
+    if plan.steps is not None:
+        base = dataclasses.replace(base, steps=plan.steps)
+    directories = []
+    for replicate in range(plan.unconfined_replicates):
+        run_seed = seed + 1 + replicate
+        directory = out / "runs" / f"unconfined_s{run_seed}"
+        say(f"unconfined replicate {replicate + 1}/{plan.unconfined_replicates}")
+        run_scenario(with_overrides(base, seed=run_seed, family="unconfined"), directory)
+        directories.append(directory)
+    return directories
+
+
+def reproduce(scale: str, out: Path, *, workers: int = 1, dask_scheduler: str | None = None, seed: int = 0,
+              say: Progress = print) -> Path:
+    """Run the whole reproduction at ``scale`` ("quick" or "paper") into ``out``; returns the
+    report's index.html. Rerunning continues where an interrupted reproduction stopped."""
+    check_choice("scale", scale, tuple(PLANS))
+    check_int_range("workers", workers, 1, 4096)
+    plan = PLANS[scale]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    storage = f"sqlite:///{out / 'studies.db'}"
+    results = run_studies(plan, out, storage, workers, dask_scheduler, seed, say)
+    run_sweeps(plan, out, storage, results, seed, say)
+    references = run_unconfined(plan, out, seed, say)
+    return write_report(plan, out, storage, references, say)
+
+
+def write_report(plan: ReproductionPlan, out: Path, storage: str, references: list[Path], say: Progress) -> Path:
+    """One report of every study, sweep and reference in ``out``."""
+    from porofilm.analysis.report import build_report
+    from porofilm.analysis.runs import read_run
+    from porofilm.analysis.trace import find_characterization_studies, find_optimization_studies, load_study
+
+    traces = [load_study(storage, name) for name in find_optimization_studies(storage)]
+    characterizations = []
+    for family in sorted({t.family for t in traces}):
+        characterizations += find_characterization_studies(storage, family)
+    shown = []
+    membrane = [t for t in traces if t.family == "membrane" and t.size]
+    if membrane:
+        best = max(membrane, key=lambda t: t.objective[t.best_index()])
+        run_dir = best.run_dirs[best.best_index()] if best.run_dirs else None
+        if run_dir and (Path(run_dir) / "summary.json").is_file():
+            shown.append(read_run(Path(run_dir)))
+    if references:
+        shown.append(read_run(references[0]))
+    say("writing the report")
+    report_dir = out / "report"
+    build_report(
+        traces, report_dir, characterizations=characterizations,
+        reference_runs=[read_run(path) for path in references], runs=shown, zprofile_step=plan.profile_step,
+    )
+    return report_dir / "index.html"
+
+
+def demo(out: Path, *, budget: int = 10, workers: int = 1, say: Progress = print) -> Path:
+    """A small membrane study on the quick scenario (SQLite storage), an unconfined reference
+    and their report; returns the report's index.html."""
+    check_int_range("budget", budget, 2, 10_000)
+    plan = dataclasses.replace(
+        PLANS["quick"], studies=(StudyPlan("membrane", "logei", budget),), n_init=max(2, budget // 2),
+        unconfined_replicates=1, control_sweeps=(),
+    )
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    storage = f"sqlite:///{out / 'studies.db'}"
+    run_studies(plan, out, storage, workers, None, 0, say)
+    references = run_unconfined(plan, out, 0, say)
+    return write_report(plan, out, storage, references, say)
+
