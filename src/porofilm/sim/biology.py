@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,7 @@ class Biology:
         shape = scenario.grid.shape
         self.het_density = np.zeros(shape)
         self.biomass_present = np.zeros(shape, dtype=np.bool_)
+        self.nutrient_seconds = 0.0
 
     def deposit(self, state: ParticleState) -> None:
         """Refresh the HET mass density and biomass mask on the nutrient grid."""
@@ -52,7 +54,9 @@ class Biology:
         state.count = int(count)
         state.next_ident = int(next_ident)
         self.deposit(state)
+        started = time.perf_counter()
         report = self.field.update(self.het_density, self.biomass_present)
+        self.nutrient_seconds += time.perf_counter() - started
         growth = self.scenario.growth
         bio_kernels.grow(
             state.positions, state.radius, state.outer_radius, state.mass, state.eps_mass, state.species,

@@ -166,10 +166,13 @@ class Simulation:
             biology_step = s % integration.biology_every == 0
             if biology_step:
                 tick = time.perf_counter()
+                solving = self.biology.nutrient_seconds
                 self._last_bio = self.biology.step(state, s)
                 if mechanics.scaffold_kernel is not None:
                     mechanics.scaffold_kernel.project_out(state, box)
-                self.timings["biology"] += time.perf_counter() - tick
+                solved = self.biology.nutrient_seconds - solving
+                self.timings["nutrients"] += solved
+                self.timings["biology"] += time.perf_counter() - tick - solved
             tick = time.perf_counter()
             if biology_step or mechanics.needs_rebuild(state):
                 mechanics.rebuild(state)
