@@ -19,7 +19,7 @@ def adhesion_mass(species, mass, eps_mass, i):
     return mass[i] if species[i] == 1 else eps_mass[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _pair_force(
     i, j, positions, velocities, radius, outer_radius, mass, eps_mass, species, box, periodic,
     contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
@@ -60,7 +60,7 @@ def _pair_force(
     return fx, fy, fz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def pair_forces(
     positions, velocities, radius, outer_radius, mass, eps_mass, species, offsets, indices, count,
     box, periodic, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach, forces,

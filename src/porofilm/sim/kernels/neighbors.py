@@ -93,12 +93,12 @@ def _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, 
             for b in range(ky):
                 for c in range(kz):
                     cell = (nx[a] * n_cells[1] + ny[b]) * n_cells[2] + nz[c]
-                    for j in range(starts[cell], starts[cell + 1]):
+                    for j in range(max(starts[cell], i + 1), starts[cell + 1]):
                         dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
                         dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
                         dz = zi - positions[j, 2]
                         cut = ri + radius[j]
-                        if j > i and dx * dx + dy * dy + dz * dz < cut * cut:
+                        if dx * dx + dy * dy + dz * dz < cut * cut:
                             if found < width:
                                 table[i, found] = j
                             found += 1
