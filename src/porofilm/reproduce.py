@@ -56,8 +56,8 @@ PLANS = {
     ),
     "quick": ReproductionPlan(
         scale="quick", scenario="quick", steps=None,
-        studies=(StudyPlan("membrane", "ei", 24), StudyPlan("membrane", "ucb", 24),
-                 StudyPlan("lattice", "ei", 16), StudyPlan("spheres", "ei", 20)),
+        studies=(StudyPlan("membrane", "ei", 20), StudyPlan("membrane", "ucb", 20),
+                 StudyPlan("lattice", "ei", 14), StudyPlan("spheres", "ei", 18)),
         n_init=8, unconfined_replicates=3, profile_step=2800, sweep_points=5,
         control_sweeps=(("membrane", {"n_unit": 15}, ("d_bar", (0.1, 0.3, 0.5, 0.7, 0.9))),),
     ),
