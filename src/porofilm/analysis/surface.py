@@ -17,13 +17,13 @@ highest over the whole grid.
 from __future__ import annotations
 
 import math
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 
 from porofilm.analysis.design_space import DesignBounds
 from porofilm.validation import check_int_range
+from porofilm.torch_threads import torch_threads
 
 
 @dataclass(frozen=True)
@@ -82,18 +82,6 @@ def best_sampled_mean(surface: FittedSurface, n_unit: np.ndarray, d_bar: np.ndar
     return float(mean[index]), index
 
 
-@contextmanager
-def _torch_threads(count: int):
-    import torch
-
-    previous = torch.get_num_threads()
-    torch.set_num_threads(count)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(previous)
-
-
 def fit_surface(n_unit: np.ndarray, d_bar: np.ndarray, objective: np.ndarray,
                 bounds: DesignBounds, *, seed: int = 0, threads: int = 1) -> FittedSurface:
     """Fit the GP to samples of shape (n,) each; the same seed gives the same fit.
@@ -102,7 +90,7 @@ def fit_surface(n_unit: np.ndarray, d_bar: np.ndarray, objective: np.ndarray,
     and one thread was 3-4x faster than two on a loaded 2-core machine (4.7 s against 17.8 s
     for the 500-sample seed trace)."""
     check_int_range("threads", threads, 1, 1024)
-    with _torch_threads(threads):
+    with torch_threads(threads):
         return _fit(n_unit, d_bar, objective, bounds, seed)
 
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,6 +38,7 @@ from porofilm.optimize.executors import InlineExecutor, Outcome, ProcessExecutor
 from porofilm.optimize.sampler import ACQUISITIONS, BayesianSampler, SamplerSettings
 from porofilm.optimize.space import DesignSpace, IntParam
 from porofilm.validation import check_choice, check_int_range, check_positive
+from porofilm.torch_threads import torch_threads as using_torch_threads
 
 DIRECTIONS = ("maximize", "minimize")
 RELAXED_PREFIX = "relaxed_"
@@ -86,19 +86,6 @@ class OptimizationResult:
     best_trial: int | None
     trials: list[FrozenTrial] = field(repr=False)
     study: optuna.Study = field(repr=False)
-
-
-@contextmanager
-def _torch_threads(n: int | None):
-    if n is None:
-        yield
-        return
-    previous = torch.get_num_threads()
-    torch.set_num_threads(n)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(previous)
 
 
 @dataclass
@@ -184,7 +171,7 @@ def optimize(
         executor = InlineExecutor() if workers == 1 and timeout_s is None else ProcessExecutor(workers)
     owned = executor
     try:
-        with _torch_threads(torch_threads):
+        with using_torch_threads(torch_threads):
             _run(study, objective, space, sampler, executor, budget, seed, sign, timeout_s, on_progress)
             return _result(study, space, sampler, sign)
     finally:

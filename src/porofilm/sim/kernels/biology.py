@@ -122,6 +122,16 @@ def _place(positions, row, x0, y0, z0, ux, uy, uz, distance, keep_clear, box, pe
         positions[row, axis] = x
 
 
+@njit(cache=True, inline="always")
+def _start_history(velocities, wall_shear, ident, new, parent, new_ident):
+    """A new particle moves with its parent, has no wall history and takes the next id."""
+    for axis in range(3):
+        velocities[new, axis] = velocities[parent, axis]
+        wall_shear[new, 0, axis] = 0.0
+        wall_shear[new, 1, axis] = 0.0
+    ident[new] = new_ident
+
+
 @njit(cache=True)
 def divide_and_extract(
     positions, velocities, wall_shear, species, radius, outer_radius, mass, eps_mass, ident,
@@ -163,11 +173,7 @@ def divide_and_extract(
         outer_radius[n] = radius_of(child_mass / het_density_kg_m3 + child_shell / eps_density_kg_m3)
         _place(positions, n, x0, y0, z0, ux, uy, uz, -SEPARATION * outer_radius[n], outer_radius[n],
                box, periodic, nufeb_quirks)
-        for axis in range(3):
-            velocities[n, axis] = velocities[i, axis]
-            wall_shear[n, 0, axis] = 0.0
-            wall_shear[n, 1, axis] = 0.0
-        ident[n] = next_ident
+        _start_history(velocities, wall_shear, ident, n, i, next_ident)
         next_ident += 1
         n += 1
         divisions += 1
@@ -195,11 +201,7 @@ def divide_and_extract(
         outer_radius[n] = child_radius
         _place(positions, n, positions[i, 0], positions[i, 1], positions[i, 2], ux, uy, uz,
                -SEPARATION * (child_radius + outer_radius[i]), child_radius, box, periodic, nufeb_quirks)
-        for axis in range(3):
-            velocities[n, axis] = velocities[i, axis]
-            wall_shear[n, 0, axis] = 0.0
-            wall_shear[n, 1, axis] = 0.0
-        ident[n] = next_ident
+        _start_history(velocities, wall_shear, ident, n, i, next_ident)
         next_ident += 1
         n += 1
         extractions += 1
