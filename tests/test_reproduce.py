@@ -6,7 +6,7 @@ from porofilm.reproduce import PLANS, _sweep_values, demo
 
 
 def test_sweep_values_cover_the_range():
-    assert _sweep_values(1, 15, 5, True) == (1, 4, 8, 11, 15)
+    assert _sweep_values(1, 15, 5, True) == (1, 4, 8, 12, 15)  # 4.5 and 11.5 round to even
     assert _sweep_values(0.1, 0.9, 5, False) == (0.1, 0.3, 0.5, 0.7, 0.9)
 
 
