@@ -184,7 +184,7 @@ def test_report_bad_input_raises_input_error(tmp_path, args, match):
 def test_characterize_command_runs_the_family_objective(tmp_path, monkeypatch):
     calls = []
 
-    def family_objective(family, *, steps, out_root):
+    def family_objective(family, *, steps, out_root, scenario=None):
         calls.append((family, steps, out_root))
         return lambda params, seed: 1000.0 * params["n_unit"] + seed
 

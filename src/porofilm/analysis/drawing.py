@@ -243,7 +243,13 @@ def draw_best_designs(table: dict):
         ax.set_xticks(x, labels)
         ax.set_ylabel(BIO_LABEL)
         low = min(m - s for m, s in zip(means, spreads))
-        ax.set_ylim(max(0.0, 0.9 * low), 1.04 * max(m + s for m, s in zip(means, spreads)))
+        high = max(m + s for m, s in zip(means, spreads))
+        # a truncated axis (as the paper's) only when every bar stays well above it
+        bottom = 0.9 * low if low > 0.5 * high else 0.0
+        ax.set_ylim(max(0.0, bottom), 1.08 * high)
+        for xi, mean in zip(x, means):
+            ax.annotate(f"{mean:.0f}", (xi, mean), textcoords="offset points", xytext=(0, 3),
+                        ha="center", fontsize=8)
     return fig
 
 
