@@ -167,8 +167,12 @@ def best_designs_table(traces: list[StudyTrace], reference_runs: list[RunOutput]
         values, seeds = [], []
         for t in studies:
             same = (t.n_unit == best_n) & np.isclose(t.d_bar, best_d, rtol=0, atol=1e-9)
-            values += [float(v) for v in t.objective[same]]
-            seeds += [t.seeds[k] if t.seeds else None for k in np.flatnonzero(same)]
+            for k in np.flatnonzero(same):
+                seed = t.seeds[k] if t.seeds else None
+                if seed is not None and seed in seeds:
+                    continue  # the same design and seed in two studies is one run, not two
+                values.append(float(t.objective[k]))
+                seeds.append(seed)
         row = {"family": family, "n_unit": int(best_n), "d_bar": best_d, "best": best_value,
                **{f"replicates_{k}": v for k, v in replicate_summary(values, seeds).items()}}
         if unconfined is not None:
