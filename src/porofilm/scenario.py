@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from porofilm.errors import InputError
+from porofilm.nutrients import NutrientParams
 from porofilm.params import MonodParams
 from porofilm.tomlconfig import build, read_toml
 from porofilm.validation import (
@@ -221,12 +222,6 @@ class OutputParams:
         check_int_range("output.checkpoint_every", self.checkpoint_every, 0, 10**9)
 
 
-def _default_nutrients() -> Any:
-    from porofilm.nutrients import NutrientParams
-
-    return NutrientParams()
-
-
 @dataclass(frozen=True)
 class Scenario:
     """One simulation: the box, its contents, the physics and the run length."""
@@ -242,7 +237,7 @@ class Scenario:
     mechanics: MechanicsParams = field(default_factory=MechanicsParams)
     integration: IntegrationParams = field(default_factory=IntegrationParams)
     grid: GridSpec = field(default_factory=GridSpec)
-    nutrients: Any = field(default_factory=_default_nutrients)
+    nutrients: NutrientParams | None = field(default_factory=NutrientParams)
     scaffold: ScaffoldSpec = field(default_factory=ScaffoldSpec)
     output: OutputParams = field(default_factory=OutputParams)
 
@@ -282,15 +277,9 @@ class Scenario:
     def grid_spacing_m(self) -> float:
         return self.box.lx_m / self.grid.shape[0]
 
-    def replace(self, **changes: Any) -> Scenario:
-        """A copy with top-level fields replaced (validated again)."""
-        return dataclasses.replace(self, **changes)
-
 
 def scenario_from_mapping(table: dict[str, Any]) -> Scenario:
     """Build a Scenario from a parsed TOML document."""
-    from porofilm.nutrients import NutrientParams
-
     table = dict(table)
     nutrients = build(NutrientParams, table.pop("nutrients", None), "nutrients")
     scenario = build(Scenario, table, "scenario")
@@ -302,9 +291,9 @@ def scenario_from_json(text: str) -> Scenario:
     import json
 
     table = json.loads(text)
-    if table.get("nutrients") is None:
+    if table.get("nutrients") is None:  # a run driven by a nutrient field given in code
         table.pop("nutrients", None)
-        return dataclasses.replace(build(Scenario, table | {"nutrients": None}, "scenario"))
+        return dataclasses.replace(build(Scenario, table, "scenario"), nutrients=None)
     return scenario_from_mapping(table)
 
 

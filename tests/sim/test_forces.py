@@ -1,6 +1,5 @@
 """Two-particle forces against the formulas of SPEC section 5."""
 
-import math
 
 import numpy as np
 import pytest

@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import optuna
-import torch
 from optuna.distributions import FloatDistribution, IntDistribution
 from optuna.trial import FrozenTrial, TrialState
 

@@ -15,7 +15,6 @@ Step 0 computes the initial forces only (no growth at step 0).
 from __future__ import annotations
 
 import json
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
