@@ -35,7 +35,8 @@ from porofilm.sim.state import ParticleState
 
 CHECKPOINT_NAME = "checkpoint.h5"
 
-ProgressCallback = Callable[[int, int, float], None]
+ProgressCallback = Callable[[int, int, int], None]
+"""progress(step, particles, particle_steps so far), called after every biology step."""
 
 
 @dataclass(frozen=True)
@@ -112,8 +113,8 @@ class Simulation:
         self.particle_steps = 0
         self.wall_s = 0.0
         self.timings = {"mechanics": 0.0, "biology": 0.0, "nutrients": 0.0, "output": 0.0}
-        self._last_nutrient_report = None
         self._last_bio = None
+        self.last_row: dict | None = None
         self._tables = None
         if self.out_dir is not None:
             self.out_dir.mkdir(parents=True, exist_ok=True)
