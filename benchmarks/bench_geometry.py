@@ -19,7 +19,7 @@ from numba import njit
 
 from porofilm.geometry import make_scaffold
 from porofilm.geometry.custom import VoxelScaffold
-from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient_serial, sdf_and_gradient_serial
+from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient_serial, sdf_and_gradient_many
 
 
 @njit(cache=True)
@@ -94,12 +94,12 @@ def main():
     for name, sc in cases:
         spec = sc.kernel_spec()
         args_k = (spec.code, spec.params, spec.grid, spec.grid_origin_m, spec.grid_spacing_m)
-        t_box = _median_ns(lambda a=args_k: sdf_and_gradient_serial(*a, box), n, args.repeats)
-        t_mat = _median_ns(lambda a=args_k: sdf_and_gradient_serial(*a, material), n, args.repeats)
+        t_box = _median_ns(lambda a=args_k: sdf_and_gradient_many(*a, box), n, args.repeats)
+        t_mat = _median_ns(lambda a=args_k: sdf_and_gradient_many(*a, material), n, args.repeats)
         s_box = sc.sdf(box)
         near = box[(s_box > 0) & (s_box < 2e-6)]
         near = np.ascontiguousarray(near[np.argsort(near[:, 2] // 1e-6, kind="stable")])
-        t_near = _median_ns(lambda a=args_k: sdf_and_gradient_serial(*a, near), len(near), args.repeats)
+        t_near = _median_ns(lambda a=args_k: sdf_and_gradient_many(*a, near), len(near), args.repeats)
         if spec.code == CODE_GRID:
             t_an = t_an_near = float("nan")
         else:

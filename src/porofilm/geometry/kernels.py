@@ -553,20 +553,3 @@ def sdf_and_gradient_many(code, params, grid, grid_origin, grid_spacing, points)
         grad[i, 1] = gy
         grad[i, 2] = gz
     return s, grad
-
-
-@njit(cache=True, error_model="numpy")
-def sdf_and_gradient_serial(code, params, grid, grid_origin, grid_spacing, points):
-    """Single-threaded :func:`sdf_and_gradient_many` (for timing and small batches)."""
-    n = points.shape[0]
-    s = np.empty(n)
-    grad = np.empty((n, 3))
-    for i in range(n):
-        si, gx, gy, gz = sdf_and_gradient(
-            code, params, grid, grid_origin, grid_spacing, points[i, 0], points[i, 1], points[i, 2]
-        )
-        s[i] = si
-        grad[i, 0] = gx
-        grad[i, 1] = gy
-        grad[i, 2] = gz
-    return s, grad
