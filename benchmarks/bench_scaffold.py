@@ -1,9 +1,11 @@
 """Cost of the scaffold contact force against the cell-cell force, per particle-step.
 
-A dense random packing of 100,000 particles in the paper's 50 um box (x, y periodic) is pushed
-through each family's scaffold at the paper's optimum; the script times the pair-force kernel
-(contact and adhesion over the half neighbour list) and the scaffold kernel (SDF, gradient and
-contact for every particle) in the same process and prints medians and their ratio.
+A dense random packing of 100,000 particles in the paper's 50 um box (x, y periodic), with every
+particle whose centre would lie inside the scaffold's solid moved out of the list (in a run,
+centres stay in the pores), for each family at the paper's optimum. The script times all the
+forces without the scaffold (contact, adhesion, walls, anchoring, drag over the half neighbour
+list) and the scaffold kernel (SDF, gradient and contact for every particle) in the same process
+and prints medians and their ratio.
 
     python benchmarks/bench_scaffold.py [N]
 """
@@ -56,9 +58,14 @@ def main(n: int) -> None:
     print(f"{'scaffold':<10} {'N':>3} {'D':>5} {'scaffold ms':>12} {'ns/particle':>12} {'vs cell-cell':>13} {'touching':>9}")
     for family, n_unit, d_bar in DESIGNS:
         scaffold = make_scaffold(family, n_unit, d_bar)
+        in_fluid = ParticleState.empty(n)
+        keep = scaffold.sdf(state.live("positions")) > 0
+        in_fluid.add(state.live("positions")[keep], radius=state.live("radius")[keep], mass=state.live("mass")[keep])
         contact = ScaffoldContact(scaffold, 2000.0, 500.0)
-        seconds = median_seconds(lambda: contact(state))
-        touching = int(np.count_nonzero(contact.signed_distance[:n] < state.radius[:n]))
+        seconds = median_seconds(lambda: contact(in_fluid))
+        m = in_fluid.count
+        touching = int(np.count_nonzero(contact.signed_distance[:m] < in_fluid.radius[:m]))
+        seconds *= n / m  # per particle of the full packing, as the cell-cell time is
         print(f"{family:<10} {n_unit:>3} {d_bar:>5} {seconds * 1e3:>12.2f} {seconds / n * 1e9:>12.1f} "
               f"{100 * seconds / pair:>12.1f}% {touching:>9}")
 

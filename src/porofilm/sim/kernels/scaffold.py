@@ -25,13 +25,23 @@ def scaffold_forces(
     positions, velocities, radius, mass, count, code, params, grid, grid_origin, grid_spacing,
     stiffness, damping, forces, signed_distance,
 ):
-    """Add the scaffold contact force to ``forces``; store each particle's s in signed_distance."""
+    """Add the scaffold contact force to ``forces``; store each particle's s in signed_distance
+    (for particles farther than their radius from the material slab, the distance to the slab,
+    a lower bound of s)."""
+    analytic = code != CODE_GRID
     for i in prange(count):
+        r = radius[i]
+        if analytic:
+            # the families' solid lies in the material slab [params[2], params[3]] along z, so the
+            # distance to the slab bounds the distance to the solid from below
+            gap = max(params[2] - positions[i, 2], positions[i, 2] - params[3])
+            if gap >= r:
+                signed_distance[i] = gap
+                continue
         s, gx, gy, gz = _signed_distance(
             code, params, grid, grid_origin, grid_spacing, positions[i, 0], positions[i, 1], positions[i, 2]
         )
         signed_distance[i] = s
-        r = radius[i]
         if s < r:
             vn = velocities[i, 0] * gx + velocities[i, 1] * gy + velocities[i, 2] * gz
             magnitude = stiffness * (r - s) - mass[i] * damping * vn
