@@ -20,7 +20,8 @@ class FamilyObjective:
     """Picklable objective ``(params, seed) -> EvaluationResult`` for one scaffold family.
 
     params: {"n_unit": int, "d_bar": float}. The run goes to
-    ``out_root/<family>_n<N>_d<D>_s<seed>``; a finished run there is read back and an interrupted
+    ``out_root/<family>_n<N>_d<D>_s<seed>`` (prefixed by the base scenario's name when that is not
+    a family's own, e.g. ``quick-membrane_...``); a finished run there is read back and an interrupted
     one resumed, so re-evaluating a design never repeats work. value = N_bio, the number of
     particles whose centre lies in the objective region at the end.
     """
@@ -31,6 +32,8 @@ class FamilyObjective:
 
     def run_dir(self, params: Mapping[str, float], seed: int) -> Path:
         name = f"{self.family}_n{int(params['n_unit']):02d}_d{float(params['d_bar']):.6f}_s{seed}"
+        if self.base.name not in (self.family, *FAMILY_NAMES):
+            name = f"{self.base.name}-{name}"  # runs of different base scenarios never share a folder
         return Path(self.out_root) / name
 
     def __call__(self, params: Mapping[str, float], seed: int) -> EvaluationResult:

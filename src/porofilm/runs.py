@@ -13,6 +13,9 @@ from porofilm.sim.setup import scaffold_for
 from porofilm.sim.simulation import CHECKPOINT_NAME, RunSummary, Simulation
 
 
+PAPER_SCENARIOS = ("unconfined", "membrane", "lattice", "spheres")
+
+
 def with_overrides(
     scenario: Scenario,
     *,
@@ -40,7 +43,8 @@ def with_overrides(
             if n_unit is None or d_bar is None:
                 raise InputError("n_unit", n_unit, f"--n-unit and --d-bar are required with --family {family}")
             changes["scaffold"] = ScaffoldSpec(family=family, n_unit=n_unit, d_bar=d_bar)
-            changes["name"] = family
+            if scenario.name in PAPER_SCENARIOS:
+                changes["name"] = family  # the paper's box with this family's scaffold
     if nutrient_mode is not None:
         changes["nutrients"] = dataclasses.replace(scenario.nutrients, mode=nutrient_mode)
     if inoculum_count is not None:
@@ -60,12 +64,19 @@ def run_scenario(
 ) -> RunSummary:
     """Run into ``out_dir``; resume from its checkpoint when one exists; reuse a finished run.
 
-    A finished run (summary.json for the same scenario and step count) is read back, not run again.
+    A finished run (summary.json for the same scenario and step count) is read back, not run again;
+    a directory holding a run of another scenario is refused.
     """
     out_dir = Path(out_dir)
     summary_path = out_dir / "summary.json"
     if summary_path.exists() and (out_dir / CHECKPOINT_NAME).exists():
         summary = json.loads(summary_path.read_text())
+        if summary.get("scenario") != scenario.name or summary.get("seed") != scenario.seed:
+            raise InputError(
+                "out_dir", str(out_dir),
+                f"holds a run of scenario {summary.get('scenario')!r} seed {summary.get('seed')}, "
+                f"not {scenario.name!r} seed {scenario.seed}: use another directory",
+            )
         if summary.get("steps") == scenario.steps:
             fields = {f.name for f in dataclasses.fields(RunSummary)}
             return RunSummary(**{k: v for k, v in summary.items() if k in fields})
