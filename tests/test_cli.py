@@ -63,3 +63,20 @@ def test_simulate_writes_summary_and_resumes(tmp_path):
     assert json.loads((out / "summary.json").read_text())["steps"] == 300
     rows = (out / "timeseries.csv").read_text().strip().splitlines()
     assert [r.split(",")[0] for r in rows[1:]] == ["0", "100", "200", "300"]
+
+
+def test_custom_voxel_scaffold_from_the_command_line(tmp_path):
+    import numpy as np
+
+    solid = np.zeros((20, 20, 16), dtype=bool)
+    solid[:, :, 6:10] = True  # a sealed slab between z = 3 and 5 um at 0.5 um voxels
+    np.save(tmp_path / "slab.npy", solid)
+    out = tmp_path / "run"
+    result = porofilm("simulate", "--scenario", "quick", "--scaffold", str(tmp_path / "slab.npy"),
+                      "--voxel-size", "5e-7", "--steps", "300", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["family"] == "file" and summary["n_bio"] == 0
+    bad = porofilm("simulate", "--scenario", "quick", "--scaffold", str(tmp_path / "slab.npy"),
+                   "--voxel-size", "-1", "--out", str(tmp_path / "bad"))
+    assert bad.returncode == 2 and "scaffold.voxel_size_m" in bad.stderr

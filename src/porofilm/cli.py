@@ -31,6 +31,7 @@ def simulate(
     n_unit: Annotated[Optional[int], typer.Option(help="unit cells per box side, 1..15")] = None,
     d_bar: Annotated[Optional[float], typer.Option(help="the family's normalized size D")] = None,
     scaffold: Annotated[Optional[Path], typer.Option(help="custom scaffold: .npy / .tif voxel image or .stl")] = None,
+    voxel_size: Annotated[Optional[float], typer.Option(help="voxel size (m) of --scaffold; sampling step for .stl")] = None,
     steps: Annotated[Optional[int], typer.Option(help="number of 10 s steps")] = None,
     seed: Annotated[Optional[int], typer.Option(help="random seed")] = None,
     nutrients: Annotated[Optional[str], typer.Option(help="nufeb | steady | uniform | linear")] = None,
@@ -52,8 +53,8 @@ def simulate(
         base = load_scenario(scenario)
         chosen = with_overrides(
             base, steps=steps, seed=seed, family=family, n_unit=n_unit, d_bar=d_bar,
-            scaffold_file=str(scaffold) if scaffold else None, nutrient_mode=nutrients,
-            inoculum_count=inoculum,
+            scaffold_file=str(scaffold) if scaffold else None, voxel_size_m=voxel_size,
+            nutrient_mode=nutrients, inoculum_count=inoculum,
         )
         out_dir = out or Path("runs") / chosen.name
         if (out_dir / "checkpoint.h5").exists():

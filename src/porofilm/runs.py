@@ -25,6 +25,7 @@ def with_overrides(
     n_unit: int | None = None,
     d_bar: float | None = None,
     scaffold_file: str | None = None,
+    voxel_size_m: float | None = None,
     nutrient_mode: str | None = None,
     inoculum_count: int | None = None,
 ) -> Scenario:
@@ -36,7 +37,8 @@ def with_overrides(
         changes["seed"] = seed
     if family is not None or scaffold_file is not None:
         if scaffold_file is not None:
-            changes["scaffold"] = ScaffoldSpec(family="file", file=scaffold_file)
+            voxel = voxel_size_m if voxel_size_m is not None else scenario.scaffold.voxel_size_m
+            changes["scaffold"] = ScaffoldSpec(family="file", file=scaffold_file, voxel_size_m=voxel)
         elif family == "unconfined":
             changes["scaffold"] = ScaffoldSpec(family="none")
         else:
