@@ -7,7 +7,7 @@ self-contained index.html. ``characterize`` runs sweeps along one design variabl
 Names are imported on first use, so that ``porofilm --help`` does not load matplotlib.
 """
 
-from importlib import import_module
+from porofilm.lazy_exports import lazy_exports
 
 _HOMES = {
     "characterization_designs": "characterize",
@@ -35,13 +35,4 @@ _HOMES = {
 }
 
 __all__ = sorted(_HOMES)
-
-
-def __getattr__(name: str):
-    if name not in _HOMES:
-        raise AttributeError(f"module 'porofilm.analysis' has no attribute {name!r}")
-    return getattr(import_module(f"porofilm.analysis.{_HOMES[name]}"), name)
-
-
-def __dir__():
-    return __all__
+__getattr__, __dir__ = lazy_exports(__name__, {name: f"{__name__}.{home}" for name, home in _HOMES.items()})

@@ -8,7 +8,7 @@ do not load torch.
 
 from __future__ import annotations
 
-import importlib
+from porofilm.lazy_exports import lazy_exports
 
 _EXPORTS = {
     "DesignSpace": "porofilm.optimize.space",
@@ -32,15 +32,4 @@ _EXPORTS = {
 }
 
 __all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module 'porofilm.optimize' has no attribute {name!r}")
-    value = getattr(importlib.import_module(_EXPORTS[name]), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return __all__
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
