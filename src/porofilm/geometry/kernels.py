@@ -398,24 +398,18 @@ def spheres_sdf(params, x, y, z):
     bu = 0.0
     bv = 0.0
     bw = 0.0
-    for k in range(k_start, k_max + 1):
-        cz = z_mid + a * k
-        gap = cz - z - radius
-        if gap > 0.0 and gap * gap >= best:
-            break
-        d2, du, dv, dw = _clipped_ball_distance(u, v, z - cz, radius, z0 - cz, z1 - cz)
-        if d2 < best:
-            best = d2
-            bu, bv, bw = du, dv, dw
-    for k in range(k_start - 1, k_min - 1, -1):
-        cz = z_mid + a * k
-        gap = z - cz - radius
-        if gap > 0.0 and gap * gap >= best:
-            break
-        d2, du, dv, dw = _clipped_ball_distance(u, v, z - cz, radius, z0 - cz, z1 - cz)
-        if d2 < best:
-            best = d2
-            bu, bv, bw = du, dv, dw
+    for direction in (1, -1):  # upwards from k_start, then downwards from k_start - 1
+        k = k_start if direction == 1 else k_start - 1
+        while k_min <= k <= k_max:
+            cz = z_mid + a * k
+            gap = direction * (cz - z) - radius
+            if gap > 0.0 and gap * gap >= best:
+                break
+            d2, du, dv, dw = _clipped_ball_distance(u, v, z - cz, radius, z0 - cz, z1 - cz)
+            if d2 < best:
+                best = d2
+                bu, bv, bw = du, dv, dw
+            k += direction
     return _finish(math.sqrt(best), bu, bv, bw)
 
 
