@@ -60,9 +60,11 @@ def porofilm_step_seconds(scenario: Scenario, state: ParticleState, steps: int) 
     builds_before = mechanics.builds
     for _ in range(steps):
         start = time.perf_counter()
-        integrate.half_kick(state.velocities, state.forces, state.mass, state.count, 5.0, integration.speed_limit_m_s)
-        integrate.drift(state.positions, state.velocities, state.count, integration.dt_s, box, periodic)
-        if mechanics.needs_rebuild(state):
+        _, moved_sq = integrate.kick_drift(
+            state.positions, state.velocities, state.forces, state.mass, mechanics.reference, state.count,
+            5.0, integration.dt_s, integration.speed_limit_m_s, box, periodic,
+        )
+        if mechanics.needs_rebuild(state, moved_sq):
             mechanics.rebuild(state)
         mechanics.compute_forces(state, update_history=True)
         integrate.half_kick(state.velocities, state.forces, state.mass, state.count, 5.0, integration.speed_limit_m_s)

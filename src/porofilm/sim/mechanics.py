@@ -32,6 +32,7 @@ class Mechanics:
         self.reference = np.zeros((0, 3))
         self.builds = 0
         self.force_buffers = np.zeros((numba.get_num_threads(), 0, 3))
+        self.binding = np.zeros(0)
         self._widest = 28
 
     def interaction_reach(self, state: ParticleState) -> float:
@@ -70,12 +71,14 @@ class Mechanics:
         self.reference = positions[:n].copy()
         self.builds += 1
 
-    def needs_rebuild(self, state: ParticleState) -> bool:
+    def needs_rebuild(self, state: ParticleState, moved_sq: float) -> bool:
+        """Whether the list is stale: the count changed since the build, or ``moved_sq`` (m^2,
+        the largest squared displacement since the build, from ``integrate.kick_drift``)
+        exceeds (half the Verlet skin)^2."""
         if self.reference.shape[0] != state.count:
             return True
         half_skin = 0.5 * self.scenario.mechanics.verlet_skin_m
-        worst = neighbors.max_displacement_sq(state.positions, self.reference, state.count, self.box, self.periodic)
-        return worst > half_skin * half_skin
+        return moved_sq > half_skin * half_skin
 
     def compute_forces(self, state: ParticleState, update_history: bool) -> None:
         """Contact, adhesion, walls, anchoring, drag and scaffold contact into state.forces."""
@@ -83,9 +86,11 @@ class Mechanics:
         n = state.count
         if self.force_buffers.shape[1] < n:
             self.force_buffers = np.zeros((self.force_buffers.shape[0], state.capacity, 3))
+            self.binding = np.zeros(state.capacity)
+        force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
         force_kernels.pair_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
-            state.eps_mass, state.species, self.offsets, self.indices, n, self.box, self.periodic,
+            self.binding, self.offsets, self.indices, n, self.box, self.periodic,
             params.contact_stiffness_n_m, params.contact_damping_per_s, params.adhesion_stiffness_per_s2,
             self.adhesion_reach, state.forces, self.force_buffers,
         )

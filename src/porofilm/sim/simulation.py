@@ -158,8 +158,10 @@ class Simulation:
         while self.step < target:
             s = self.step + 1
             tick = time.perf_counter()
-            integrate.half_kick(state.velocities, state.forces, state.mass, state.count, half_dt, limit)
-            bad = integrate.drift(state.positions, state.velocities, state.count, dt, box, periodic)
+            bad, moved_sq = integrate.kick_drift(
+                state.positions, state.velocities, state.forces, state.mass, mechanics.reference, state.count,
+                half_dt, dt, limit, box, periodic,
+            )
             if bad:
                 self._fail(s)
             self.timings["mechanics"] += time.perf_counter() - tick
@@ -174,7 +176,7 @@ class Simulation:
                 self.timings["nutrients"] += solved
                 self.timings["biology"] += time.perf_counter() - tick - solved
             tick = time.perf_counter()
-            if biology_step or mechanics.needs_rebuild(state):
+            if biology_step or mechanics.needs_rebuild(state, moved_sq):
                 mechanics.rebuild(state)
             mechanics.compute_forces(state, update_history=True)
             integrate.half_kick(state.velocities, state.forces, state.mass, state.count, half_dt, limit)

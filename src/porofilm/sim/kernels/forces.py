@@ -19,50 +19,16 @@ def adhesion_mass(species, mass, eps_mass, i):
     return mass[i] if species[i] == 1 else eps_mass[i]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _pair_force(
-    i, j, positions, velocities, radius, outer_radius, mass, eps_mass, species, box, periodic,
-    contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
-):
-    """Force on i from j (N); the force on j is its negative."""
-    dx = minimum_image(positions[i, 0] - positions[j, 0], box[0], periodic[0])
-    dy = minimum_image(positions[i, 1] - positions[j, 1], box[1], periodic[1])
-    dz = positions[i, 2] - positions[j, 2]
-    dsq = dx * dx + dy * dy + dz * dz
-    radsum = radius[i] + radius[j]
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    if dsq < radsum * radsum:
-        d = math.sqrt(dsq)
-        rinv = 1.0 / d
-        vn = (
-            (velocities[i, 0] - velocities[j, 0]) * dx
-            + (velocities[i, 1] - velocities[j, 1]) * dy
-            + (velocities[i, 2] - velocities[j, 2]) * dz
-        ) * rinv
-        meff = mass[i] * mass[j] / (mass[i] + mass[j])
-        scale = (contact_stiffness * (radsum - d) - meff * contact_damping * vn) * rinv
-        fx = scale * dx
-        fy = scale * dy
-        fz = scale * dz
-    outer_sum = outer_radius[i] + outer_radius[j]
-    if dsq > outer_sum * outer_sum and dsq < 4.0 * outer_sum * outer_sum:
-        reach = radsum + adhesion_reach
-        if dsq < reach * reach:
-            binding = adhesion_mass(species, mass, eps_mass, i) + adhesion_mass(species, mass, eps_mass, j)
-            if binding > 0.0:
-                d = math.sqrt(dsq)
-                scale = -binding * adhesion_stiffness * (d - outer_sum) / d
-                fx += scale * dx
-                fy += scale * dy
-                fz += scale * dz
-    return fx, fy, fz
+@njit(cache=True, parallel=True)
+def binding_masses(species, mass, eps_mass, count, binding):
+    """Fill ``binding`` (count,) kg with :func:`adhesion_mass` of every live particle."""
+    for i in prange(count):
+        binding[i] = adhesion_mass(species, mass, eps_mass, i)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def pair_forces(
-    positions, velocities, radius, outer_radius, mass, eps_mass, species, offsets, indices, count,
+    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count,
     box, periodic, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach, forces,
     buffers,
 ):
@@ -73,15 +39,23 @@ def pair_forces(
     v_n = (v_i - v_j) . n_ij, n_ij the unit vector from j to i.
     Adhesion (NUFEB fix epsadh, flag 1): for R_i + R_j < d < 2 (R_i + R_j) and
     d < r_i + r_j + adhesion_reach, F_i = -(e_i + e_j) k_e (d - R_i - R_j) n_ij, with e the
-    binding EPS mass (:func:`adhesion_mass`). ``adhesion_reach`` is NUFEB's neighbour skin
-    (adhesion acts only on listed pairs); pass infinity to drop that limit.
+    binding EPS mass ``binding`` (count,) kg from :func:`binding_masses`. ``adhesion_reach`` is
+    NUFEB's neighbour skin (adhesion acts only on listed pairs); pass infinity to drop that limit.
     Units: k_n N/m, gamma_n 1/s, k_e 1/s^2.
+    Both laws are evaluated for every listed pair and the one that applies is selected without
+    a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at most one
+    does): listed pairs are a random mix of contact, adhesion and neither, and mispredicted
+    branches cost more than the arithmetic they would skip.
     Each thread t takes a contiguous block of rows and accumulates F_i and -F_i on j into
     ``buffers[t]`` (threads, >= count, 3); the blocks are then summed in a fixed order, so the
     result depends only on the positions and the thread count.
     """
     threads = buffers.shape[0]
     block = (count + threads - 1) // threads
+    length_x = box[0]
+    length_y = box[1]
+    periodic_x = periodic[0]
+    periodic_y = periodic[1]
     for t in prange(threads):
         buffer = buffers[t]
         for i in range(count):
@@ -89,15 +63,42 @@ def pair_forces(
             buffer[i, 1] = 0.0
             buffer[i, 2] = 0.0
         for i in range(t * block, min(count, (t + 1) * block)):
+            xi = positions[i, 0]
+            yi = positions[i, 1]
+            zi = positions[i, 2]
+            vxi = velocities[i, 0]
+            vyi = velocities[i, 1]
+            vzi = velocities[i, 2]
+            ri = radius[i]
+            outer_i = outer_radius[i]
+            mi = mass[i]
+            ei = binding[i]
             fx = 0.0
             fy = 0.0
             fz = 0.0
             for q in range(offsets[i], offsets[i + 1]):
                 j = indices[q]
-                gx, gy, gz = _pair_force(
-                    i, j, positions, velocities, radius, outer_radius, mass, eps_mass, species, box, periodic,
-                    contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
-                )
+                dx = minimum_image(xi - positions[j, 0], length_x, periodic_x)
+                dy = minimum_image(yi - positions[j, 1], length_y, periodic_y)
+                dz = zi - positions[j, 2]
+                dsq = dx * dx + dy * dy + dz * dz
+                radsum = ri + radius[j]
+                outer_sum = outer_i + outer_radius[j]
+                d = math.sqrt(dsq)
+                rinv = 1.0 / d
+                vn = ((vxi - velocities[j, 0]) * dx + (vyi - velocities[j, 1]) * dy
+                      + (vzi - velocities[j, 2]) * dz) * rinv
+                mj = mass[j]
+                contact = contact_stiffness * (radsum - d) - mi * mj / (mi + mj) * contact_damping * vn
+                contact = contact if dsq < radsum * radsum else 0.0
+                reach = radsum + adhesion_reach
+                adhesive = (dsq > outer_sum * outer_sum) & (dsq < 4.0 * outer_sum * outer_sum) & (dsq < reach * reach)
+                adhesion = -(ei + binding[j]) * adhesion_stiffness * (d - outer_sum)
+                adhesion = adhesion if adhesive else 0.0
+                scale = (contact + adhesion) * rinv
+                gx = scale * dx
+                gy = scale * dy
+                gz = scale * dz
                 fx += gx
                 fy += gy
                 fz += gz
@@ -176,7 +177,8 @@ def wall_and_body_forces(
                     wall_shear[i, wall, 0] = sx
                     wall_shear[i, wall, 1] = sy
                     wall_shear[i, wall, 2] = 0.0
-            else:
+            elif wall_shear[i, wall, 0] != 0.0 or wall_shear[i, wall, 1] != 0.0 or wall_shear[i, wall, 2] != 0.0:
+                # contact ended: reset the history (written only then: most particles touch no wall)
                 wall_shear[i, wall, 0] = 0.0
                 wall_shear[i, wall, 1] = 0.0
                 wall_shear[i, wall, 2] = 0.0

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, prange
+
+from porofilm.sim.kernels.neighbors import minimum_image
 
 
 @njit(cache=True, parallel=True)
@@ -28,23 +31,64 @@ def half_kick(velocities, forces, mass, count, half_dt, speed_limit):
 
 
 @njit(cache=True, parallel=True)
-def drift(positions, velocities, count, dt, box, periodic):
-    """x += dt v, wrapping periodic axes into [0, L). Returns the number of bad particles.
+def kick_drift(positions, velocities, forces, mass, reference, count, half_dt, dt, speed_limit, box, periodic):
+    """The first half of a step in one pass: :func:`half_kick`, then the drift x += dt v.
 
-    A particle is bad when a coordinate is not finite or its centre left [0, L_z] (through a
-    z wall) or [0, L] on a walled x or y axis.
+    Periodic axes are wrapped into [0, L). A particle is bad when a coordinate is not finite or
+    its centre left [0, L_z] (through a z wall) or [0, L] on a walled x or y axis.
+
+    Also measures, against ``reference`` (rows >= count, m; positions of the last neighbour-list
+    build), the largest squared displacement (m^2) for the Verlet-list check; pass a reference
+    with fewer rows than ``count`` when there is none (the displacement is then infinite).
+    Returns (number of bad particles, largest displacement^2).
     """
-    bad = 0
-    for i in prange(count):
-        for axis in range(3):
-            x = positions[i, axis] + dt * velocities[i, axis]
-            length = box[axis]
-            if axis < 2 and periodic[axis]:
-                if x >= length:
-                    x -= length
-                elif x < 0.0:
-                    x += length
-            positions[i, axis] = x
-            if not (x >= 0.0 and x <= length):
+    limit_sq = speed_limit * speed_limit
+    has_reference = reference.shape[0] >= count
+    size = 4096
+    chunks = max(1, (count + size - 1) // size)
+    chunk_bad = np.zeros(chunks, dtype=np.int64)
+    chunk_worst = np.zeros(chunks)
+    for chunk in prange(chunks):
+        bad = 0
+        worst = 0.0
+        for i in range(chunk * size, min(count, (chunk + 1) * size)):
+            inv_m = half_dt / mass[i]
+            vx = velocities[i, 0] + forces[i, 0] * inv_m
+            vy = velocities[i, 1] + forces[i, 1] * inv_m
+            vz = velocities[i, 2] + forces[i, 2] * inv_m
+            vsq = vx * vx + vy * vy + vz * vz
+            if vsq > limit_sq:
+                scale = speed_limit / math.sqrt(vsq)
+                vx *= scale
+                vy *= scale
+                vz *= scale
+            velocities[i, 0] = vx
+            velocities[i, 1] = vy
+            velocities[i, 2] = vz
+            x = _wrapped(positions[i, 0] + dt * vx, box[0], periodic[0])
+            y = _wrapped(positions[i, 1] + dt * vy, box[1], periodic[1])
+            z = positions[i, 2] + dt * vz
+            positions[i, 0] = x
+            positions[i, 1] = y
+            positions[i, 2] = z
+            if not (x >= 0.0 and x <= box[0] and y >= 0.0 and y <= box[1] and z >= 0.0 and z <= box[2]):
                 bad += 1
-    return bad
+            if has_reference:
+                dx = minimum_image(x - reference[i, 0], box[0], periodic[0])
+                dy = minimum_image(y - reference[i, 1], box[1], periodic[1])
+                dz = z - reference[i, 2]
+                worst = max(worst, dx * dx + dy * dy + dz * dz)
+        chunk_bad[chunk] = bad
+        chunk_worst[chunk] = worst
+    return chunk_bad.sum(), (chunk_worst.max() if has_reference else np.inf)
+
+
+@njit(cache=True, inline="always")
+def _wrapped(x, length, periodic):
+    """x wrapped into [0, length) on a periodic axis (one period at most), else x."""
+    if periodic:
+        if x >= length:
+            x -= length
+        elif x < 0.0:
+            x += length
+    return x

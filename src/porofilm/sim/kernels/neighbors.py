@@ -39,23 +39,15 @@ def cell_starts(sorted_keys, total_cells):
 
 
 @njit(cache=True, inline="always")
-def _axis_neighbours(c, n, periodic, out):
-    """Distinct neighbouring cell indices of c along one axis; returns how many."""
-    k = 0
-    for dc in (-1, 0, 1):
-        cc = c + dc
-        if periodic:
-            cc = cc % n
-        elif cc < 0 or cc >= n:
-            continue
-        seen = False
-        for q in range(k):
-            if out[q] == cc:
-                seen = True
-        if not seen:
-            out[k] = cc
-            k += 1
-    return k
+def _stencil_offsets(n, periodic):
+    """First and last cell offset (inclusive) to visit along an axis of n cells.
+
+    Periodic axes with fewer than 3 cells visit each distinct cell once (offsets 0..n-1);
+    otherwise -1..1, out-of-range cells of a walled axis being skipped by the caller.
+    """
+    if periodic and n < 3:
+        return 0, n - 1
+    return -1, 1
 
 
 @njit(cache=True, inline="always")
@@ -70,30 +62,41 @@ def minimum_image(d, length, periodic):
 
 
 @njit(cache=True, parallel=True)
-def _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, table):
-    count = keys.shape[0]
+def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, table):
+    """For every particle i, the j > i within radius_i + radius_j + reach, cell by cell."""
     width = table.shape[1]
-    for i in prange(count):
-        key = keys[i]
-        c2 = key % n_cells[2]
-        c1 = (key // n_cells[2]) % n_cells[1]
-        c0 = key // (n_cells[2] * n_cells[1])
-        nx = np.empty(3, dtype=np.int64)
-        ny = np.empty(3, dtype=np.int64)
-        nz = np.empty(3, dtype=np.int64)
-        kx = _axis_neighbours(c0, n_cells[0], periodic[0], nx)
-        ky = _axis_neighbours(c1, n_cells[1], periodic[1], ny)
-        kz = _axis_neighbours(c2, n_cells[2], False, nz)
-        xi = positions[i, 0]
-        yi = positions[i, 1]
-        zi = positions[i, 2]
-        ri = radius[i] + reach
-        found = 0
-        for a in range(kx):
-            for b in range(ky):
-                for c in range(kz):
-                    cell = (nx[a] * n_cells[1] + ny[b]) * n_cells[2] + nz[c]
-                    for j in range(max(starts[cell], i + 1), starts[cell + 1]):
+    nx, ny, nz = n_cells[0], n_cells[1], n_cells[2]
+    lo_x, hi_x = _stencil_offsets(nx, periodic[0])
+    lo_y, hi_y = _stencil_offsets(ny, periodic[1])
+    for cell in prange(nx * ny * nz):
+        if starts[cell] == starts[cell + 1]:
+            continue
+        c2 = cell % nz
+        c1 = (cell // nz) % ny
+        c0 = cell // (nz * ny)
+        for i in range(starts[cell], starts[cell + 1]):
+            xi = positions[i, 0]
+            yi = positions[i, 1]
+            zi = positions[i, 2]
+            ri = radius[i] + reach
+            found = 0
+            for a in range(lo_x, hi_x + 1):
+                n0 = c0 + a
+                if periodic[0]:
+                    n0 = n0 % nx
+                elif n0 < 0 or n0 >= nx:
+                    continue
+                for b in range(lo_y, hi_y + 1):
+                    n1 = c1 + b
+                    if periodic[1]:
+                        n1 = n1 % ny
+                    elif n1 < 0 or n1 >= ny:
+                        continue
+                    # the z-neighbour cells of one (x, y) column are contiguous in the sort
+                    column = (n0 * ny + n1) * nz
+                    first = starts[column + max(c2 - 1, 0)]
+                    last = starts[column + min(c2 + 1, nz - 1) + 1]
+                    for j in range(max(first, i + 1), last):
                         dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
                         dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
                         dz = zi - positions[j, 2]
@@ -102,7 +105,7 @@ def _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, 
                             if found < width:
                                 table[i, found] = j
                             found += 1
-        counts[i] = found
+            counts[i] = found
 
 
 @njit(cache=True, parallel=True)
@@ -128,7 +131,7 @@ def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic
     width = max(int(width_hint), 1)
     while True:
         table = np.empty((count, width), dtype=np.int32)
-        _scan_pairs(positions, radius, keys, starts, n_cells, box, periodic, reach, counts, table)
+        _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, table)
         widest = int(counts.max(initial=0))
         if widest <= width:
             break
@@ -138,15 +141,3 @@ def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic
     indices = np.empty(offsets[-1], dtype=np.int32)
     _compress(table, counts, offsets, indices)
     return offsets, indices
-
-
-@njit(cache=True, parallel=True)
-def max_displacement_sq(positions, reference, count, box, periodic):
-    """Largest squared displacement (m^2) of any live particle since ``reference`` was taken."""
-    worst = np.zeros(count)
-    for i in prange(count):
-        dx = minimum_image(positions[i, 0] - reference[i, 0], box[0], periodic[0])
-        dy = minimum_image(positions[i, 1] - reference[i, 1], box[1], periodic[1])
-        dz = positions[i, 2] - reference[i, 2]
-        worst[i] = dx * dx + dy * dy + dz * dz
-    return worst.max() if count > 0 else 0.0
