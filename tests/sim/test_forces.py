@@ -26,7 +26,7 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     fk.binding_masses(spec, mass, shell, 2, binding)
     fk.pair_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, 2,
                    np.array([50e-6] * 3), np.array([True, True, False]), p.contact_stiffness_n_m,
-                   p.contact_damping_per_s, ke, adhesion_reach, forces, np.zeros((2, 2, 3)))
+                   p.contact_damping_per_s, ke, adhesion_reach, forces, np.zeros((1, 2, 3)))
     return forces
 
 

@@ -31,7 +31,7 @@ class Mechanics:
         self.indices = np.zeros(0, dtype=np.int32)
         self.reference = np.zeros((0, 3))
         self.builds = 0
-        self.force_buffers = np.zeros((numba.get_num_threads(), 0, 3))
+        self.force_buffers = np.zeros((numba.get_num_threads() - 1, 0, 3))
         self.binding = np.zeros(0)
         self._widest = 28
 

@@ -46,18 +46,19 @@ def pair_forces(
     a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at most one
     does): listed pairs are a random mix of contact, adhesion and neither, and mispredicted
     branches cost more than the arithmetic they would skip.
-    Each thread t takes a contiguous block of rows and accumulates F_i and -F_i on j into
-    ``buffers[t]`` (threads, >= count, 3); the blocks are then summed in a fixed order, so the
-    result depends only on the positions and the thread count.
+    Each of T threads takes a contiguous block of rows and accumulates F_i and -F_i on j, the
+    first into ``forces`` itself and thread t > 0 into ``buffers[t - 1]`` (T - 1, >= count, 3);
+    the blocks are then summed in thread order, so the result depends only on the positions
+    and T.
     """
-    threads = buffers.shape[0]
+    threads = buffers.shape[0] + 1
     block = (count + threads - 1) // threads
     length_x = box[0]
     length_y = box[1]
     periodic_x = periodic[0]
     periodic_y = periodic[1]
     for t in prange(threads):
-        buffer = buffers[t]
+        buffer = forces if t == 0 else buffers[t - 1]
         for i in range(count):
             buffer[i, 0] = 0.0
             buffer[i, 1] = 0.0
@@ -108,17 +109,18 @@ def pair_forces(
             buffer[i, 0] += fx
             buffer[i, 1] += fy
             buffer[i, 2] += fz
-    for i in prange(count):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        for t in range(threads):
-            fx += buffers[t, i, 0]
-            fy += buffers[t, i, 1]
-            fz += buffers[t, i, 2]
-        forces[i, 0] = fx
-        forces[i, 1] = fy
-        forces[i, 2] = fz
+    if threads > 1:
+        for i in prange(count):
+            fx = forces[i, 0]
+            fy = forces[i, 1]
+            fz = forces[i, 2]
+            for t in range(threads - 1):
+                fx += buffers[t, i, 0]
+                fy += buffers[t, i, 1]
+                fz += buffers[t, i, 2]
+            forces[i, 0] = fx
+            forces[i, 1] = fy
+            forces[i, 2] = fz
 
 
 @njit(cache=True, parallel=True)
