@@ -3,9 +3,10 @@
 For N = 1e4, 1e5 and 1e6 particles (diameters 0.8-1.36 um, packing fraction ~0.5, x/y periodic
 with walls in z) this times one full porofilm step (half kick, drift, the neighbour-list rebuild
 amortized at the rate the run loop needs it, all forces, half kick) and the same step written
-with NumPy and scipy's cKDTree, in the same process. It prints particle-steps per wall second and
-per CPU second (wall x threads), the ratio to the NumPy version, the cost per particle relative
-to the smallest N (linearity) and the peak memory per particle.
+with NumPy and scipy's cKDTree, in the same process. It prints particle-steps per wall second,
+per CPU second (the process's CPU time, which includes threads spinning while they wait) and
+with one thread, the ratio to the NumPy version, the CPU cost per particle relative to the
+smallest N (linearity) and the peak memory per particle.
 
     python benchmarks/bench_mechanics.py [N ...]
 """
@@ -50,7 +51,8 @@ def dense_packing(n: int, seed: int = 0) -> tuple[Scenario, ParticleState]:
     return scenario, state
 
 
-def porofilm_step_seconds(scenario: Scenario, state: ParticleState, steps: int) -> tuple[float, float]:
+def porofilm_step_seconds(scenario: Scenario, state: ParticleState, steps: int) -> tuple[float, float, float]:
+    """(wall seconds per step, process CPU seconds per step, neighbour-list builds per step)."""
     mechanics = Mechanics(scenario)
     mechanics.rebuild(state)
     mechanics.compute_forces(state, update_history=True)
@@ -58,6 +60,7 @@ def porofilm_step_seconds(scenario: Scenario, state: ParticleState, steps: int) 
     box, periodic = mechanics.box, mechanics.periodic
     times = []
     builds_before = mechanics.builds
+    cpu_start = time.process_time()
     for _ in range(steps):
         start = time.perf_counter()
         _, moved_sq = integrate.kick_drift(
@@ -69,8 +72,9 @@ def porofilm_step_seconds(scenario: Scenario, state: ParticleState, steps: int) 
         mechanics.compute_forces(state, update_history=True)
         integrate.half_kick(state.velocities, state.forces, state.mass, state.count, 5.0, integration.speed_limit_m_s)
         times.append(time.perf_counter() - start)
+    cpu = time.process_time() - cpu_start
     rebuilds = mechanics.builds - builds_before
-    return sum(times) / steps, rebuilds / steps
+    return sum(times) / steps, cpu / steps, rebuilds / steps
 
 
 def numpy_step_seconds(scenario: Scenario, state: ParticleState, steps: int) -> float:
@@ -136,26 +140,30 @@ def peak_bytes_per_particle(n: int) -> float:
 
 
 def main(sizes: list[int]) -> None:
+    """Per N: all numba threads (wall rate, and per CPU-second of this process as the OS counts
+    it, which stays meaningful on a shared machine), then one thread, then NumPy."""
     threads = numba.get_num_threads()
     print(f"numba threads: {threads}, threading layer: ", end="")
     warm_scenario, warm_state = dense_packing(2000)
     porofilm_step_seconds(warm_scenario, warm_state, 3)
     print(numba.threading_layer())
-    print(f"{'N':>9} {'porofilm M p-s/s':>17} {'per CPU-s':>10} {'rebuild/step':>12} {'numpy M p-s/s':>14} "
-          f"{'ratio':>7} {'ns/particle':>12} {'vs smallest':>11} {'peak B/particle':>16}")
+    print(f"{'N':>9} {'M p-s/s wall':>13} {'per CPU-s':>10} {'1 thread':>9} {'rebuild/step':>12} "
+          f"{'numpy M p-s/s':>14} {'ratio':>7} {'CPU ns/particle':>16} {'vs smallest':>11} {'peak B/particle':>16}")
     base_cost = None
     for n in sizes:
-        scenario, state = dense_packing(n)
         steps = max(20, int(2e6 / n))
-        seconds, rebuild_rate = porofilm_step_seconds(scenario, state, steps)
+        seconds, cpu_seconds, rebuild_rate = porofilm_step_seconds(*dense_packing(n), steps)
+        numba.set_num_threads(1)
+        single_seconds, _, _ = porofilm_step_seconds(*dense_packing(n), steps)
+        numba.set_num_threads(threads)
         numpy_steps = 3 if n <= 100_000 else 1
         numpy_seconds = numpy_step_seconds(*dense_packing(n), numpy_steps)
-        cost = seconds / n * 1e9
+        cost = cpu_seconds / n * 1e9
         base_cost = base_cost or cost
         print(
-            f"{n:>9} {n / seconds / 1e6:>17.2f} {n / seconds / 1e6 / threads:>10.2f} {rebuild_rate:>12.3f} "
-            f"{n / numpy_seconds / 1e6:>14.3f} {numpy_seconds / seconds:>7.1f} {cost:>12.1f} {cost / base_cost:>11.2f} "
-            f"{peak_bytes_per_particle(n):>16.0f}",
+            f"{n:>9} {n / seconds / 1e6:>13.2f} {n / cpu_seconds / 1e6:>10.2f} {n / single_seconds / 1e6:>9.2f} "
+            f"{rebuild_rate:>12.3f} {n / numpy_seconds / 1e6:>14.3f} {numpy_seconds / seconds:>7.1f} {cost:>16.1f} "
+            f"{cost / base_cost:>11.2f} {peak_bytes_per_particle(n):>16.0f}",
             flush=True,
         )
 

@@ -19,7 +19,7 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     shell = np.array(eps_mass)
     spec = np.array(species, dtype=np.int8)
     offsets = np.array([0, 1, 1])
-    indices = np.array([1], dtype=np.int32)
+    indices = np.array([1], dtype=np.uint32)
     forces = np.zeros((2, 3))
     p = MechanicsParams()
     binding = np.zeros(2)

@@ -28,7 +28,7 @@ class Mechanics:
         self.scaffold_kernel = scaffold_kernel
         self.adhesion_reach = params.neighbour_skin_m if params.adhesion_limited_to_skin else np.inf
         self.offsets = np.zeros(1, dtype=np.int64)
-        self.indices = np.zeros(0, dtype=np.int32)
+        self.indices = np.zeros(0, dtype=np.uint32)
         self.reference = np.zeros((0, 3))
         self.builds = 0
         self.force_buffers = np.zeros((numba.get_num_threads() - 1, 0, 3))

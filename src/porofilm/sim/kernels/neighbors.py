@@ -96,7 +96,7 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
                     column = (n0 * ny + n1) * nz
                     first = starts[column + max(c2 - 1, 0)]
                     last = starts[column + min(c2 + 1, nz - 1) + 1]
-                    for j in range(max(first, i + 1), last):
+                    for j in range(np.uint64(max(first, i + 1)), np.uint64(last)):
                         dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
                         dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
                         dz = zi - positions[j, 2]
@@ -121,7 +121,8 @@ def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic
 
     positions (count, 3) m sorted by cell; radius (count,) m; keys (count,) sorted cell keys;
     starts from :func:`cell_starts`; n_cells (3,) int64; box (3,) m; periodic (3,) bool.
-    Returns (offsets (count+1,) int64, indices (n_pairs,) int32). One pass over the cells fills a
+    Returns (offsets (count+1,) int64, indices (n_pairs,) uint32; unsigned, so that kernels index
+    with them without numba's negative-index wraparound). One pass over the cells fills a
     table of ``width_hint`` columns (repeated wider if some particle has more neighbours). The
     order of each row is fixed by the positions alone, so a rebuilt list sums forces in the same
     order.
@@ -130,7 +131,7 @@ def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic
     counts = np.zeros(count, dtype=np.int64)
     width = max(int(width_hint), 1)
     while True:
-        table = np.empty((count, width), dtype=np.int32)
+        table = np.empty((count, width), dtype=np.uint32)
         _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, table)
         widest = int(counts.max(initial=0))
         if widest <= width:
@@ -138,6 +139,6 @@ def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic
         width = widest + 8
     offsets = np.zeros(count + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
-    indices = np.empty(offsets[-1], dtype=np.int32)
+    indices = np.empty(offsets[-1], dtype=np.uint32)
     _compress(table, counts, offsets, indices)
     return offsets, indices
