@@ -19,7 +19,7 @@ from porofilm.nutrients.explicit_kernel import pseudo_time_iteration
 from porofilm.nutrients.grid import NutrientGrid
 from porofilm.nutrients.params import NutrientParams
 from porofilm.nutrients.reaction import reaction_terms, saturation
-from porofilm.nutrients.steady import FluidOperator, solve_nutrient
+from porofilm.nutrients.steady import StructuredOperator, solve_nutrient
 from porofilm.nutrients.vti import write_image_data
 from porofilm.params import MonodParams
 
@@ -214,7 +214,7 @@ class SteadyNutrientField(NutrientField):
         super().__init__(params, grid, monod, solid)
         if not params.solid_blocks:
             self._averaged = np.ones(grid.shape, dtype=bool)
-        self._operator = FluidOperator(grid, self._averaged)
+        self._operator = StructuredOperator(grid, self._averaged)
         self._fill_solid()
 
     def _update(self, het, present):
@@ -227,10 +227,10 @@ class SteadyNutrientField(NutrientField):
         op = self._operator
         if p.steady_biomass_diffusion:
             op.set_cell_factor(np.where(present, p.biomass_diffusion_factor, 1.0))
-        cells = op.flat_index
-        x = het.ravel()[cells]
-        s = self._conc[0].reshape(-1)[cells]
-        o = self._conc[1].reshape(-1)[cells]
+        fluid = self._averaged
+        x = np.where(fluid, het, 0.0)
+        s = np.where(fluid, self._conc[0], 0.0)
+        o = np.where(fluid, self._conc[1], 0.0)
         newton = linear = 0
         outcome_s = outcome_o = None
         for _ in range(_MAX_BLOCK_SWEEPS):
@@ -247,31 +247,34 @@ class SteadyNutrientField(NutrientField):
             linear += outcome_s.linear_iterations + outcome_o.linear_iterations
             if outcome_s.newton_iterations == 0 and outcome_o.newton_iterations == 0:
                 break
-        self._conc[0].reshape(-1)[cells] = s
-        self._conc[1].reshape(-1)[cells] = o
+        self._conc[0][fluid] = s[fluid]
+        self._conc[1][fluid] = o[fluid]
         self._fill_solid()
-        flux_in, consumption = self._balance(s, o, x, cap_s, cap_o)
+        flux_in, consumption = self._balance(s, o, cap_s, cap_o)
         converged = outcome_s.converged and outcome_o.converged
         residual = max(outcome_s.residual, outcome_o.residual)
         return self._report(newton, converged, residual, flux_in, consumption, linear)
 
-    def _balance(self, s, o, x, cap_s, cap_o):
+    def _balance(self, s, o, cap_s, cap_o):
+        """Top-face inflow and total uptake (kg/s) of the solved fields (grid.shape)."""
         op = self._operator
         p = self.params
         m = self.monod
         h = self.grid.spacing_m
         volume = self.grid.cell_volume_m3
+        fluid = self._averaged
         flux_in = []
         consumption = []
         for c, d, bulk, cap, ks in ((s, p.diffusion_substrate_m2_s, p.bulk_substrate_kg_m3, cap_s,
                                      m.ks_substrate_kg_m3),
                                     (o, p.diffusion_oxygen_m2_s, p.bulk_oxygen_kg_m3, cap_o,
                                      m.ks_oxygen_kg_m3)):
-            top = op.top_rows
-            flux_in.append(float((2.0 * d * op.top_factor * h * (bulk - c[top])).sum()))
-            inflow = d * (bulk * op.supply - op.matrix @ c)
+            top = fluid[:, :, -1]
+            flux_in.append(float((2.0 * d * op.top_factor * h * (bulk - c[:, :, -1]))[top].sum()))
+            inflow = -d * op.apply(c)
+            inflow[:, :, -1] += d * bulk * op.top_weight
             uptake = np.where(c > 0, cap * saturation(c, ks), np.clip(inflow, 0.0, cap))
-            consumption.append(float(uptake.sum() * volume))
+            consumption.append(float(uptake[fluid].sum() * volume))
         return flux_in, consumption
 
     def restore(self, state):

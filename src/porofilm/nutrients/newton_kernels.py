@@ -1,0 +1,126 @@
+"""Numba kernels of the elementwise parts of the semi-smooth Newton solver (steady mode).
+
+Arrays are on the full (nx, ny, nz) grid; L is the unit-D operator in the structured form
+of :mod:`porofilm.nutrients.multigrid_kernels` (lwx, lwy, lwz, ldiag in 1/m^2, ldiag = 0 on
+cells that carry no nutrient, lwz[:, :, -1] the top-face weight 2 f / h^2). For one
+nutrient with D (m^2/s), bulk value (kg/m^3), uptake capacity k (kg/m^3/s) and Monod
+constant K (kg/m^3):
+
+  G(c) = D L c - D bulk lwz_top + k f_K(c),   f_K(c) = c / (K + c) (0 for c <= 0),
+  f_K = 1 for every c when K = 0 (a dry cell still demands k),
+
+and the Newton merit is ||min(D ldiag c, G(c))||_2 over the cells that carry nutrient.
+Sums are taken per x layer and then over layers in order, so results do not depend on the
+number of threads.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from porofilm.nutrients.multigrid_kernels import _neighbour_sum, _wrap
+
+
+@njit(cache=True, inline="always")
+def _uptake_factor(c, half_saturation):
+    if half_saturation == 0.0:
+        return 1.0
+    if c > 0.0:
+        return c / (half_saturation + c)
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _uptake_slope(c, half_saturation):
+    if half_saturation == 0.0 or not c > 0.0:
+        return 0.0
+    return half_saturation / ((half_saturation + c) * (half_saturation + c))
+
+
+@njit(cache=True, parallel=True)
+def gap_and_merit(lwx, lwy, lwz, ldiag, c, diffusion, bulk, capacity, half_saturation, gap):
+    """Write G(c) into ``gap`` (0 where ldiag = 0); return sum of min(D ldiag c, G)^2."""
+    nx, ny, nz = c.shape
+    layer_sums = np.zeros(nx)
+    for i in prange(nx):
+        im, ip = _wrap(i, nx)
+        s_layer = 0.0
+        for j in range(ny):
+            jm, jp = _wrap(j, ny)
+            for k in range(nz):
+                d = ldiag[i, j, k]
+                if d == 0.0:
+                    gap[i, j, k] = 0.0
+                    continue
+                lc = d * c[i, j, k] - _neighbour_sum(lwx, lwy, lwz, c, i, j, k, im, ip, jm, jp, nz)
+                g = diffusion * lc + capacity[i, j, k] * _uptake_factor(c[i, j, k], half_saturation)
+                if k == nz - 1:
+                    g -= diffusion * bulk * lwz[i, j, k]
+                gap[i, j, k] = g
+                r = min(diffusion * d * c[i, j, k], g)
+                s_layer += r * r
+        layer_sums[i] = s_layer
+    total = 0.0
+    for i in range(nx):
+        total += layer_sums[i]
+    return total
+
+
+@njit(cache=True, parallel=True)
+def active_set(ldiag, c, gap, diffusion, capacity, half_saturation, inactive, step_active, extra):
+    """Split the cells: active (dry) where D ldiag c <= G. Writes ``inactive`` (bool),
+    ``step_active`` (-c on active cells, else 0) and ``extra`` = k f_K'(c) / D (1/m^2) on
+    inactive cells."""
+    nx, ny, nz = c.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                d = ldiag[i, j, k]
+                dry = d != 0.0 and diffusion * d * c[i, j, k] <= gap[i, j, k]
+                wet = d != 0.0 and not dry
+                inactive[i, j, k] = wet
+                step_active[i, j, k] = -c[i, j, k] if dry else 0.0
+                extra[i, j, k] = (capacity[i, j, k] * _uptake_slope(c[i, j, k], half_saturation) / diffusion
+                                  if wet else 0.0)
+
+
+@njit(cache=True, parallel=True)
+def newton_rhs(ldiag, inactive, gap, l_step_active, step_active, diffusion, rhs):
+    """Right-hand side of the unit-D Newton system: -G/D - L s_A on inactive cells,
+    ldiag s_A on active ones, 0 elsewhere (kg/m^5)."""
+    nx, ny, nz = gap.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                if inactive[i, j, k]:
+                    rhs[i, j, k] = (-gap[i, j, k] - diffusion * l_step_active[i, j, k]) / diffusion
+                elif ldiag[i, j, k] != 0.0:
+                    rhs[i, j, k] = ldiag[i, j, k] * step_active[i, j, k]
+                else:
+                    rhs[i, j, k] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def trial_point(ldiag, c, step, fraction, clip, trial):
+    """trial = c + fraction step (clipped at 0 when ``clip``) where ldiag != 0, else 0."""
+    nx, ny, nz = c.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                if ldiag[i, j, k] == 0.0:
+                    trial[i, j, k] = 0.0
+                    continue
+                v = c[i, j, k] + fraction * step[i, j, k]
+                trial[i, j, k] = max(v, 0.0) if clip else v
+
+
+@njit(cache=True, parallel=True)
+def make_dry_exact(ldiag, c, gap, diffusion):
+    """Cells of the final dry set (D ldiag c <= G) become exactly 0; then c = max(c, 0)."""
+    nx, ny, nz = c.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                if diffusion * ldiag[i, j, k] * c[i, j, k] <= gap[i, j, k] or not c[i, j, k] > 0.0:
+                    c[i, j, k] = 0.0
