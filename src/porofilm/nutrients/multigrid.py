@@ -26,7 +26,7 @@ COARSEST_CELLS = 128
 FACE_FACTOR = 0.5
 """Coarse face weight / sum of the crossing fine faces (see the module docstring)."""
 
-PARALLEL_CELLS = 16**3
+PARALLEL_CELLS = 2**20
 """Levels with at least this many cells use the multi-threaded kernels."""
 
 
@@ -119,8 +119,10 @@ class CoarsestSolver:
 class Hierarchy:
     """Levels from ``finest`` down to at most COARSEST_CELLS cells, and the V-cycle."""
 
-    def __init__(self, finest: Level, face_factor: float = FACE_FACTOR,
-                 coarsest_cells: int = COARSEST_CELLS):
+    def __init__(self, finest: Level, face_factor: float | None = None,
+                 coarsest_cells: int | None = None):
+        face_factor = FACE_FACTOR if face_factor is None else face_factor
+        coarsest_cells = COARSEST_CELLS if coarsest_cells is None else coarsest_cells
         self.levels = [finest]
         while self.levels[-1].diag.size > coarsest_cells and max(self.levels[-1].shape) > 1:
             self.levels.append(coarse_level(self.levels[-1], face_factor))
@@ -139,9 +141,15 @@ class Hierarchy:
         x[...] = 0.0
         level.smooth(x, b, forward=True)
         level.residual(x, b, level.r)
-        kern.restrict_parallel(level.r, below.b)
+        if level.parallel:
+            kern.restrict_parallel(level.r, below.b)
+        else:
+            kern.restrict_serial(level.r, below.b)
         self._cycle(n + 1, below.b, below.x)
-        kern.prolong_add_parallel(below.x, level.diag, x)
+        if level.parallel:
+            kern.prolong_add_parallel(below.x, level.diag, x)
+        else:
+            kern.prolong_add_serial(below.x, level.diag, x)
         level.smooth(x, b, forward=False)
 
 

@@ -28,6 +28,7 @@ from numba import njit, prange
 
 @njit(cache=True, inline="always")
 def _neighbour_sum(wx, wy, wz, x, i, j, k, im, ip, jm, jp, nz):
+    """Sum of w x over the face neighbours of one cell (scalar form, for the Newton kernels)."""
     s = wx[im, j, k] * x[im, j, k] + wx[i, j, k] * x[ip, j, k]
     s += wy[i, jm, k] * x[i, jm, k] + wy[i, j, k] * x[i, jp, k]
     if k > 0:
@@ -45,14 +46,42 @@ def _wrap(i, n):
 
 
 @njit(cache=True)
+def _operator_row(wx, wy, wz, diag, x, b, out, i, j, im, ip, jm, jp, residual):
+    """out[i, j, :] = (A x)[i, j, :], or (b - A x)[i, j, :] when ``residual``, for one z
+    column (1-D loops)."""
+    nz = x.shape[2]
+    xc = x[i, j]
+    xw = x[im, j]
+    xe = x[ip, j]
+    xs = x[i, jm]
+    xn = x[i, jp]
+    wxw = wx[im, j]
+    wxc = wx[i, j]
+    wys = wy[i, jm]
+    wyc = wy[i, j]
+    wzc = wz[i, j]
+    dc = diag[i, j]
+    bc = b[i, j]
+    oc = out[i, j]
+    for k in range(nz):
+        s = wxw[k] * xw[k] + wxc[k] * xe[k] + wys[k] * xs[k] + wyc[k] * xn[k]
+        oc[k] = dc[k] * xc[k] - s
+    for k in range(nz - 1):
+        oc[k] -= wzc[k] * xc[k + 1]
+    for k in range(1, nz):
+        oc[k] -= wzc[k - 1] * xc[k - 1]
+    if residual:
+        for k in range(nz):
+            oc[k] = bc[k] - oc[k]
+
+
+@njit(cache=True)
 def _residual_layer(wx, wy, wz, diag, x, b, r, i):
-    nx, ny, nz = x.shape
+    nx, ny = x.shape[0], x.shape[1]
     im, ip = _wrap(i, nx)
     for j in range(ny):
         jm, jp = _wrap(j, ny)
-        for k in range(nz):
-            s = _neighbour_sum(wx, wy, wz, x, i, j, k, im, ip, jm, jp, nz)
-            r[i, j, k] = b[i, j, k] - (diag[i, j, k] * x[i, j, k] - s)
+        _operator_row(wx, wy, wz, diag, x, b, r, i, j, im, ip, jm, jp, True)
 
 
 @njit(cache=True, parallel=True)
@@ -71,13 +100,11 @@ def residual_serial(wx, wy, wz, diag, x, b, r):
 
 @njit(cache=True)
 def _apply_layer(wx, wy, wz, diag, x, out, i):
-    nx, ny, nz = x.shape
+    nx, ny = x.shape[0], x.shape[1]
     im, ip = _wrap(i, nx)
     for j in range(ny):
         jm, jp = _wrap(j, ny)
-        for k in range(nz):
-            s = _neighbour_sum(wx, wy, wz, x, i, j, k, im, ip, jm, jp, nz)
-            out[i, j, k] = diag[i, j, k] * x[i, j, k] - s
+        _operator_row(wx, wy, wz, diag, x, x, out, i, j, im, ip, jm, jp, False)
 
 
 @njit(cache=True, parallel=True)
@@ -104,14 +131,42 @@ def _relax_cell(wx, wy, wz, diag, x, b, i, j, k, im, ip, jm, jp, nz):
 
 
 @njit(cache=True)
+def _relax_row(wx, wy, wz, diag, x, b, i, j, im, ip, jm, jp, k0):
+    """Gauss-Seidel on cells k0, k0 + 2, ... of one z column (neighbours of another colour)."""
+    nz = x.shape[2]
+    xc = x[i, j]
+    xw = x[im, j]
+    xe = x[ip, j]
+    xs = x[i, jm]
+    xn = x[i, jp]
+    wxw = wx[im, j]
+    wxc = wx[i, j]
+    wys = wy[i, jm]
+    wyc = wy[i, j]
+    wzc = wz[i, j]
+    dc = diag[i, j]
+    bc = b[i, j]
+    for k in range(k0, nz, 2):
+        d = dc[k]
+        if d == 0.0:
+            xc[k] = 0.0
+            continue
+        s = bc[k] + wxw[k] * xw[k] + wxc[k] * xe[k] + wys[k] * xs[k] + wyc[k] * xn[k]
+        if k > 0:
+            s += wzc[k - 1] * xc[k - 1]
+        if k < nz - 1:
+            s += wzc[k] * xc[k + 1]
+        xc[k] = s / d
+
+
+@njit(cache=True)
 def _relax_layer(wx, wy, wz, diag, x, b, colour, i, wrap_y):
-    nx, ny, nz = x.shape
+    nx, ny = x.shape[0], x.shape[1]
     im, ip = _wrap(i, nx)
     j_end = ny - 1 if wrap_y else ny
     for j in range(j_end):
         jm, jp = _wrap(j, ny)
-        for k in range((i + j + colour) % 2, nz, 2):
-            _relax_cell(wx, wy, wz, diag, x, b, i, j, k, im, ip, jm, jp, nz)
+        _relax_row(wx, wy, wz, diag, x, b, i, j, im, ip, jm, jp, (i + j + colour) % 2)
 
 
 def _wraps(shape):
@@ -156,31 +211,55 @@ def relax_wrap_layers(wx, wy, wz, diag, x, b, wrap_x, wrap_y, forward):
                 _relax_cell(wx, wy, wz, diag, x, b, i, j, k, im, ip, jm, jp, nz)
 
 
+@njit(cache=True)
+def _restrict_layer(fine, coarse, ci):
+    nx, ny, nz = fine.shape
+    cy, cz = coarse.shape[1], coarse.shape[2]
+    for cj in range(cy):
+        for ck in range(cz):
+            s = 0.0
+            for i in range(2 * ci, min(2 * ci + 2, nx)):
+                for j in range(2 * cj, min(2 * cj + 2, ny)):
+                    for k in range(2 * ck, min(2 * ck + 2, nz)):
+                        s += fine[i, j, k]
+            coarse[ci, cj, ck] = s
+
+
 @njit(cache=True, parallel=True)
 def restrict_parallel(fine, coarse):
     """coarse[I, J, K] = sum of fine over its 2x2x2 block (P^T, piecewise constant P)."""
-    nx, ny, nz = fine.shape
-    cx, cy, cz = coarse.shape
-    for ci in prange(cx):
-        for cj in range(cy):
-            for ck in range(cz):
-                s = 0.0
-                for i in range(2 * ci, min(2 * ci + 2, nx)):
-                    for j in range(2 * cj, min(2 * cj + 2, ny)):
-                        for k in range(2 * ck, min(2 * ck + 2, nz)):
-                            s += fine[i, j, k]
-                coarse[ci, cj, ck] = s
+    for ci in prange(coarse.shape[0]):
+        _restrict_layer(fine, coarse, ci)
+
+
+@njit(cache=True)
+def restrict_serial(fine, coarse):
+    """:func:`restrict_parallel` on one thread."""
+    for ci in range(coarse.shape[0]):
+        _restrict_layer(fine, coarse, ci)
+
+
+@njit(cache=True)
+def _prolong_layer(coarse, diag, fine, i):
+    ny, nz = fine.shape[1], fine.shape[2]
+    for j in range(ny):
+        for k in range(nz):
+            if diag[i, j, k] != 0.0:
+                fine[i, j, k] += coarse[i // 2, j // 2, k // 2]
 
 
 @njit(cache=True, parallel=True)
 def prolong_add_parallel(coarse, diag, fine):
     """fine += P coarse on the cells that take part (diag != 0)."""
-    nx, ny, nz = fine.shape
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
-                if diag[i, j, k] != 0.0:
-                    fine[i, j, k] += coarse[i // 2, j // 2, k // 2]
+    for i in prange(fine.shape[0]):
+        _prolong_layer(coarse, diag, fine, i)
+
+
+@njit(cache=True)
+def prolong_add_serial(coarse, diag, fine):
+    """:func:`prolong_add_parallel` on one thread."""
+    for i in range(fine.shape[0]):
+        _prolong_layer(coarse, diag, fine, i)
 
 
 @njit(cache=True)
@@ -282,7 +361,7 @@ def scatter(values, index, x):
                 x[i, j, k] = values[row] if row >= 0 else 0.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def masked_jacobian(lwx, lwy, lwz, ldiag, inactive, extra, wx, wy, wz, absorb, diag):
     """The Newton matrix P_I (L + diag(extra)) P_I + P_A diag(L) in structured form.
 
@@ -290,7 +369,7 @@ def masked_jacobian(lwx, lwy, lwz, ldiag, inactive, extra, wx, wy, wz, absorb, d
     Faces touching an active cell are dropped; an inactive cell keeps its full L diagonal
     (the dropped weight goes to its absorb) plus extra; an active cell keeps L's diagonal."""
     nx, ny, nz = ldiag.shape
-    for i in prange(nx):
+    for i in range(nx):
         im, ip = _wrap(i, nx)
         for j in range(ny):
             jm, jp = _wrap(j, ny)
@@ -302,7 +381,7 @@ def masked_jacobian(lwx, lwy, lwz, ldiag, inactive, extra, wx, wy, wz, absorb, d
                     wz[i, j, k] = lwz[i, j, k] if here and inactive[i, j, k + 1] else 0.0
                 else:
                     wz[i, j, k] = lwz[i, j, k] if here else 0.0
-    for i in prange(nx):
+    for i in range(nx):
         im, ip = _wrap(i, nx)
         for j in range(ny):
             jm, jp = _wrap(j, ny)

@@ -10,16 +10,15 @@ constant K (kg/m^3):
   f_K = 1 for every c when K = 0 (a dry cell still demands k),
 
 and the Newton merit is ||min(D ldiag c, G(c))||_2 over the cells that carry nutrient.
-Sums are taken per x layer and then over layers in order, so results do not depend on the
-number of threads.
+The kernels run on one thread, so sums have a fixed order.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from porofilm.nutrients.multigrid_kernels import _neighbour_sum, _wrap
+from porofilm.nutrients.multigrid_kernels import apply_serial
 
 
 @njit(cache=True, inline="always")
@@ -38,42 +37,37 @@ def _uptake_slope(c, half_saturation):
     return half_saturation / ((half_saturation + c) * (half_saturation + c))
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def gap_and_merit(lwx, lwy, lwz, ldiag, c, diffusion, bulk, capacity, half_saturation, gap):
     """Write G(c) into ``gap`` (0 where ldiag = 0); return sum of min(D ldiag c, G)^2."""
     nx, ny, nz = c.shape
-    layer_sums = np.zeros(nx)
-    for i in prange(nx):
-        im, ip = _wrap(i, nx)
-        s_layer = 0.0
-        for j in range(ny):
-            jm, jp = _wrap(j, ny)
-            for k in range(nz):
-                d = ldiag[i, j, k]
-                if d == 0.0:
-                    gap[i, j, k] = 0.0
-                    continue
-                lc = d * c[i, j, k] - _neighbour_sum(lwx, lwy, lwz, c, i, j, k, im, ip, jm, jp, nz)
-                g = diffusion * lc + capacity[i, j, k] * _uptake_factor(c[i, j, k], half_saturation)
-                if k == nz - 1:
-                    g -= diffusion * bulk * lwz[i, j, k]
-                gap[i, j, k] = g
-                r = min(diffusion * d * c[i, j, k], g)
-                s_layer += r * r
-        layer_sums[i] = s_layer
+    apply_serial(lwx, lwy, lwz, ldiag, c, gap)
     total = 0.0
     for i in range(nx):
-        total += layer_sums[i]
+        for j in range(ny):
+            cc = c[i, j]
+            gc = gap[i, j]
+            dc = ldiag[i, j]
+            kc = capacity[i, j]
+            gc[nz - 1] -= bulk * lwz[i, j, nz - 1]
+            for k in range(nz):
+                if dc[k] == 0.0:
+                    gc[k] = 0.0
+                    continue
+                g = diffusion * gc[k] + kc[k] * _uptake_factor(cc[k], half_saturation)
+                gc[k] = g
+                r = min(diffusion * dc[k] * cc[k], g)
+                total += r * r
     return total
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def active_set(ldiag, c, gap, diffusion, capacity, half_saturation, inactive, step_active, extra):
     """Split the cells: active (dry) where D ldiag c <= G. Writes ``inactive`` (bool),
     ``step_active`` (-c on active cells, else 0) and ``extra`` = k f_K'(c) / D (1/m^2) on
     inactive cells."""
     nx, ny, nz = c.shape
-    for i in prange(nx):
+    for i in range(nx):
         for j in range(ny):
             for k in range(nz):
                 d = ldiag[i, j, k]
@@ -85,12 +79,12 @@ def active_set(ldiag, c, gap, diffusion, capacity, half_saturation, inactive, st
                                   if wet else 0.0)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def newton_rhs(ldiag, inactive, gap, l_step_active, step_active, diffusion, rhs):
     """Right-hand side of the unit-D Newton system: -G/D - L s_A on inactive cells,
     ldiag s_A on active ones, 0 elsewhere (kg/m^5)."""
     nx, ny, nz = gap.shape
-    for i in prange(nx):
+    for i in range(nx):
         for j in range(ny):
             for k in range(nz):
                 if inactive[i, j, k]:
@@ -101,11 +95,11 @@ def newton_rhs(ldiag, inactive, gap, l_step_active, step_active, diffusion, rhs)
                     rhs[i, j, k] = 0.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def trial_point(ldiag, c, step, fraction, clip, trial):
     """trial = c + fraction step (clipped at 0 when ``clip``) where ldiag != 0, else 0."""
     nx, ny, nz = c.shape
-    for i in prange(nx):
+    for i in range(nx):
         for j in range(ny):
             for k in range(nz):
                 if ldiag[i, j, k] == 0.0:
@@ -115,11 +109,11 @@ def trial_point(ldiag, c, step, fraction, clip, trial):
                 trial[i, j, k] = max(v, 0.0) if clip else v
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def make_dry_exact(ldiag, c, gap, diffusion):
     """Cells of the final dry set (D ldiag c <= G) become exactly 0; then c = max(c, 0)."""
     nx, ny, nz = c.shape
-    for i in prange(nx):
+    for i in range(nx):
         for j in range(ny):
             for k in range(nz):
                 if diffusion * ldiag[i, j, k] * c[i, j, k] <= gap[i, j, k] or not c[i, j, k] > 0.0:

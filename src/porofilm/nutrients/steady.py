@@ -29,7 +29,7 @@ import numpy as np
 from porofilm.nutrients import multigrid_kernels as mg_kern
 from porofilm.nutrients import newton_kernels as newton_kern
 from porofilm.nutrients.grid import NutrientGrid
-from porofilm.nutrients.multigrid import Hierarchy, Level, preconditioned_cg
+from porofilm.nutrients.multigrid import PARALLEL_CELLS, Hierarchy, Level, preconditioned_cg
 
 _MAX_CG_ITERATIONS = 500
 
@@ -94,7 +94,8 @@ class StructuredOperator:
     def apply(self, c: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """L c (grid.shape, c in kg/m^3 -> kg/m^5), the top ghost taken as 0."""
         out = np.empty_like(c) if out is None else out
-        mg_kern.apply_parallel(self.wx, self.wy, self.wz, self.diag, c, out)
+        kernel = mg_kern.apply_parallel if c.size >= PARALLEL_CELLS else mg_kern.apply_serial
+        kernel(self.wx, self.wy, self.wz, self.diag, c, out)
         return out
 
 
