@@ -56,11 +56,8 @@ def test_restore_resumes_the_run(mode):
     resumed = make_nutrient_field(params, grid, MonodParams())
     resumed.restore(saved)
     resumed.update(1.1 * het, het > 0)
-    for name, values in field.state().items():
-        if mode == "nufeb":
-            np.testing.assert_array_equal(resumed.state()[name], values)
-        else:  # the reused AMG hierarchy carries state of its own: equal to solver tolerance
-            np.testing.assert_allclose(resumed.state()[name], values, rtol=1e-5)
+    for name, values in field.state().items():  # the solvers keep no state besides the fields
+        np.testing.assert_array_equal(resumed.state()[name], values)
 
 
 def test_vtk_image_holds_both_fields_in_vtk_order(tmp_path):

@@ -1,0 +1,159 @@
+"""The structured operator and its multigrid-preconditioned CG (steady mode's linear solver)."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from porofilm.nutrients import NutrientGrid
+from porofilm.nutrients.multigrid import Hierarchy, Level, coarse_level, preconditioned_cg
+from porofilm.nutrients.steady import StructuredOperator
+
+H = 1e-6
+
+
+def reference_matrix(fluid, factor):
+    """Finite-volume matrix over all cells, written face by face (solid rows left empty)."""
+    shape = fluid.shape
+    nz = shape[2]
+    index = np.arange(fluid.size).reshape(shape)
+    rows, cols, vals = [], [], []
+    for cell in np.ndindex(shape):
+        if not fluid[cell]:
+            continue
+        row = index[cell]
+        diagonal = 0.0
+        for axis in range(3):
+            for step in (-1, 1):
+                other = list(cell)
+                other[axis] += step
+                if axis < 2:
+                    if shape[axis] == 1:
+                        continue
+                    other[axis] %= shape[axis]
+                elif not 0 <= other[axis] < nz:
+                    continue
+                other = tuple(other)
+                if not fluid[other]:
+                    continue
+                w = 2 * factor[cell] * factor[other] / (factor[cell] + factor[other]) / H**2
+                rows.append(row)
+                cols.append(index[other])
+                vals.append(-w)
+                diagonal += w
+        if cell[2] == nz - 1:
+            diagonal += 2 * factor[cell] / H**2
+        rows.append(row)
+        cols.append(row)
+        vals.append(diagonal)
+    return sp.csr_matrix((vals, (rows, cols)), shape=(fluid.size, fluid.size))
+
+
+def porous(shape, seed, solid_fraction=0.15):
+    rng = np.random.default_rng(seed)
+    fluid = rng.random(shape) > solid_fraction
+    fluid[:, :, -1] = True  # every fluid cell reaches the bulk through the open top layer
+    fluid[:, :, -2] = True
+    return fluid, 0.3 + rng.random(shape)
+
+
+@pytest.mark.parametrize("shape", [(7, 10, 9), (2, 5, 6), (1, 3, 4), (5, 1, 3)])
+def test_structured_operator_matches_the_assembled_matrix(shape):
+    # odd and even periodic lengths, an axis of length 2 (two faces) and of length 1 (none)
+    fluid, factor = porous(shape, seed=1)
+    op = StructuredOperator(NutrientGrid(shape, H), fluid, factor)
+    x = np.where(fluid, np.random.default_rng(2).random(shape), 0.0)
+    expected = (reference_matrix(fluid, factor) @ x.ravel()).reshape(shape)
+    np.testing.assert_allclose(op.apply(x), expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+    np.testing.assert_allclose(op.diag, reference_matrix(fluid, factor).diagonal().reshape(shape),
+                               rtol=1e-12)
+
+
+def operator_level(op, sink):
+    """L + diag(sink) as a multigrid level (L's row sums are its top-face weights)."""
+    absorb = np.where(op.fluid, sink, 0.0)
+    return Level(op.wx.copy(), op.wy.copy(), op.wz.copy(), absorb, op.diag + absorb)
+
+
+def test_cg_solves_a_manufactured_poisson_problem_on_an_odd_periodic_grid_with_obstacles():
+    shape = (9, 14, 11)
+    fluid, factor = porous(shape, seed=3)
+    op = StructuredOperator(NutrientGrid(shape, H), fluid, factor)
+    rng = np.random.default_rng(4)
+    sink = np.where(rng.random(shape) < 0.2, 50.0 / H**2 * rng.random(shape), 0.0)
+    level = operator_level(op, sink)
+    exact = np.where(fluid, np.sin(np.arange(fluid.size).reshape(shape) * 0.37) + 2.0, 0.0)
+    b = np.empty(shape)
+    level.apply(exact, b)
+    hierarchy = Hierarchy(level)
+    assert len(hierarchy.levels) >= 3
+    x = np.empty(shape)
+    outcome = preconditioned_cg(hierarchy, b, x, 1e-10, 200)
+    r = np.empty(shape)
+    level.residual(x, b, r)
+    assert np.linalg.norm(r) <= 1e-10 * np.linalg.norm(b)
+    assert outcome.relative_residual <= 1e-10
+    np.testing.assert_allclose(x, exact, rtol=1e-7, atol=1e-7)
+    assert np.all(x[~fluid] == 0.0)
+    # a working preconditioner: far fewer iterations than plain CG on the same system
+    matrix = reference_matrix(fluid, factor) + sp.diags(sink.ravel())
+    keep = fluid.ravel()
+    count = []
+    spla.cg(matrix[keep][:, keep], b.ravel()[keep], rtol=1e-10, maxiter=2000,
+            callback=lambda _: count.append(1))
+    assert outcome.iterations < len(count) / 3
+
+
+def test_vcycle_is_a_symmetric_positive_definite_preconditioner():
+    shape = (7, 6, 9)
+    fluid, factor = porous(shape, seed=5)
+    op = StructuredOperator(NutrientGrid(shape, H), fluid, factor)
+    hierarchy = Hierarchy(operator_level(op, 0.0))
+    rng = np.random.default_rng(6)
+    u = np.where(fluid, rng.standard_normal(shape), 0.0)
+    v = np.where(fluid, rng.standard_normal(shape), 0.0)
+    mu, mv = np.empty(shape), np.empty(shape)
+    hierarchy.vcycle(u, mu)
+    hierarchy.vcycle(v, mv)
+    assert np.vdot(v, mu) == pytest.approx(np.vdot(u, mv), rel=1e-12)
+    assert np.vdot(u, mu) > 0 and np.vdot(v, mv) > 0
+
+
+def prolong(coarse, fine_shape):
+    idx = [np.arange(n) // 2 for n in fine_shape]
+    return coarse[np.ix_(*idx)]
+
+
+def test_galerkin_coarse_operator_is_p_transpose_a_p():
+    shape = (7, 5, 6)
+    fluid, factor = porous(shape, seed=7, solid_fraction=0.3)
+    op = StructuredOperator(NutrientGrid(shape, H), fluid, factor)
+    sink = np.where(fluid, 3.0 / H**2, 0.0)
+    fine = operator_level(op, sink)
+    galerkin = coarse_level(fine, face_factor=1.0)
+    rng = np.random.default_rng(8)
+    for v in (np.ones(galerkin.shape), rng.standard_normal(galerkin.shape)):
+        v = np.where(galerkin.diag != 0, v, 0.0)
+        pv = np.where(fluid, prolong(v, shape), 0.0)
+        a_pv = np.empty(shape)
+        fine.apply(pv, a_pv)
+        expected = np.add.reduceat(np.add.reduceat(np.add.reduceat(a_pv, range(0, 7, 2), 0),
+                                                   range(0, 5, 2), 1), range(0, 6, 2), 2)
+        got = np.empty(galerkin.shape)
+        galerkin.apply(v, got)
+        np.testing.assert_allclose(got, expected, rtol=1e-11, atol=1e-11 * np.abs(expected).max())
+    # row sums (the image of a constant) are the aggregated sinks and top faces for any factor
+    halved = coarse_level(fine, face_factor=0.5)
+    ones = np.where(halved.diag != 0, 1.0, 0.0)
+    row_sums = np.empty(halved.shape)
+    halved.apply(ones, row_sums)
+    aggregated_sink = np.add.reduceat(np.add.reduceat(np.add.reduceat(sink, range(0, 7, 2), 0),
+                                                      range(0, 5, 2), 1), range(0, 6, 2), 2)
+    top = np.zeros(halved.shape)
+    top[:, :, -1] = 0.5 * np.add.reduceat(np.add.reduceat(op.wz[:, :, -1], range(0, 7, 2), 0),
+                                          range(0, 5, 2), 1)
+    np.testing.assert_allclose(row_sums, aggregated_sink + top, rtol=1e-11)
+    # a coarse cell takes part if any of its fine cells is fluid
+    any_fluid = np.add.reduceat(np.add.reduceat(np.add.reduceat(fluid.astype(int), range(0, 7, 2), 0),
+                                                range(0, 5, 2), 1), range(0, 6, 2), 2) > 0
+    np.testing.assert_array_equal(halved.diag != 0, any_fluid)
