@@ -157,3 +157,56 @@ def test_galerkin_coarse_operator_is_p_transpose_a_p():
     any_fluid = np.add.reduceat(np.add.reduceat(np.add.reduceat(fluid.astype(int), range(0, 7, 2), 0),
                                                 range(0, 5, 2), 1), range(0, 6, 2), 2) > 0
     np.testing.assert_array_equal(halved.diag != 0, any_fluid)
+
+
+def test_threaded_kernels_equal_the_serial_ones_bit_for_bit():
+    # one colour's cells are independent, so updating them in parallel cannot race
+    from porofilm.nutrients import multigrid_kernels as kern
+
+    shape = (7, 9, 6)
+    fluid, factor = porous(shape, seed=9)
+    op = StructuredOperator(NutrientGrid(shape, H), fluid, factor)
+    rng = np.random.default_rng(10)
+    b = np.where(fluid, rng.standard_normal(shape), 0.0)
+    x0 = np.where(fluid, rng.standard_normal(shape), 0.0)
+    wrap_x, wrap_y = kern._wraps(shape)
+    args = (op.wx, op.wy, op.wz, op.diag)
+    results = []
+    for relax, residual, restrict, prolong_add in (
+        (kern.relax_colour_serial, kern.residual_serial, kern.restrict_serial, kern.prolong_add_serial),
+        (kern.relax_colour_parallel, kern.residual_parallel, kern.restrict_parallel,
+         kern.prolong_add_parallel),
+    ):
+        x = x0.copy()
+        for colour in (0, 1):
+            relax(*args, x, b, colour, wrap_x, wrap_y)
+        kern.relax_wrap_layers(*args, x, b, wrap_x, wrap_y, True)
+        r = np.empty(shape)
+        residual(*args, x, b, r)
+        coarse = np.empty((4, 5, 3))
+        restrict(r, coarse)
+        prolong_add(coarse, op.diag, x)
+        results.append((x, r, coarse))
+    for serial, threaded in zip(*results):
+        np.testing.assert_array_equal(serial, threaded)
+
+
+def test_gauss_seidel_sweeps_reduce_the_error_on_odd_periodic_axes():
+    # the third colour keeps the wrapped neighbours of odd periodic axes consistent
+    shape = (5, 7, 4)
+    fluid = np.ones(shape, bool)
+    op = StructuredOperator(NutrientGrid(shape, H), fluid)
+    level = operator_level(op, 0.0)
+    exact = np.random.default_rng(12).standard_normal(shape)
+    b = np.empty(shape)
+    level.apply(exact, b)
+    x = np.zeros(shape)
+    errors = []
+    a_e = np.empty(shape)
+    for _ in range(30):
+        level.smooth(x, b, forward=True)
+        level.smooth(x, b, forward=False)
+        level.apply(x - exact, a_e)
+        errors.append(np.vdot(x - exact, a_e))  # energy norm: symmetric Gauss-Seidel contracts it
+    assert errors[-1] < 1e-3 * errors[0]
+    assert all(later < earlier for earlier, later in zip(errors, errors[1:]))

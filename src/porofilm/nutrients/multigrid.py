@@ -1,10 +1,13 @@
 """Geometric multigrid on the structured operator, as the preconditioner of CG.
 
 Levels are built by aggregating 2x2x2 blocks (each axis coarsened to ceil(n/2)
-independently, so odd and non-cubic periodic grids work; Braess 1995, Numer Math 7:?;
-Vaněk, Mandel & Brezina 1996, Computing 56:179 for aggregation), with the coarse face weight
-``face_factor`` x the sum of the fine faces that cross it: 1 is the Galerkin product of
-piecewise-constant interpolation, 1/2 the coarse rediscretisation that corrects it. The
+independently, so odd and non-cubic periodic grids work; aggregation as in Braess 1995,
+Computing 55:379, and Vaněk, Mandel & Brezina 1996, Computing 56:179), with the coarse face
+weight ``face_factor`` x the sum of the fine faces that cross it: 1 is the Galerkin product
+P^T A P of piecewise-constant interpolation P, whose coarse correction is known to be too
+small by about 2; 1/2 is the coarse rediscretisation that corrects it (measured on the
+64^3 benchmark: 24 CG iterations per warm step with 1/2, 45 with 1, 31 with 0.4, 23 to 25
+with 0.6 to 0.7). Sinks (absorb) are summed, as in P^T A P. The
 V-cycle (Brandt 1977, Math Comp 31:333) uses one red-black Gauss-Seidel sweep before and the
 reverse-order sweep after the coarse correction, and an exact (Cholesky) solve on the
 coarsest level, so it is a symmetric positive definite preconditioner. The hierarchy holds
