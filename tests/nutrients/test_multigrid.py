@@ -210,3 +210,44 @@ def test_gauss_seidel_sweeps_reduce_the_error_on_odd_periodic_axes():
         errors.append(np.vdot(x - exact, a_e))  # energy norm: symmetric Gauss-Seidel contracts it
     assert errors[-1] < 1e-3 * errors[0]
     assert all(later < earlier for earlier, later in zip(errors, errors[1:]))
+
+
+def test_steady_field_matches_a_direct_newton_solve_on_an_odd_grid_with_pillars():
+    # odd, non-cubic periodic grid, solid pillars and the biomass diffusion factor: the whole
+    # steady path (structured operator, masked Jacobian, multigrid CG) against sparse LU
+    from porofilm.nutrients import NutrientParams, make_nutrient_field
+    from porofilm.params import MonodParams
+
+    shape = (5, 7, 9)
+    grid = NutrientGrid(shape, H)
+    solid = np.zeros(shape, bool)
+    solid[1, 2, :6] = solid[3, 5, :6] = solid[4, 0, 2:5] = True
+    het = np.zeros(shape)
+    het[:, :, :4] = 20.0 * np.random.default_rng(13).random((5, 7, 4))
+    het[solid] = 0.0
+    monod = MonodParams()
+    params = NutrientParams(steady_biomass_diffusion=True, bulk_oxygen_kg_m3=1e-2, initial_oxygen_kg_m3=1e-2)
+    field = make_nutrient_field(params, grid, monod, solid)
+    report = field.update(het, het > 0)
+    assert report.converged and report.residual < 1e-8
+    assert field.oxygen[~solid].min() > 0.9e-2  # Ks_O = 0: substrate uptake is mu X / Y everywhere
+    fluid = ~solid
+    keep = fluid.ravel()
+    factor = np.where(het > 0, params.biomass_diffusion_factor, 1.0)
+    d = params.diffusion_substrate_m2_s
+    bulk = params.bulk_substrate_kg_m3
+    matrix = (d * reference_matrix(fluid, factor))[keep][:, keep].tocsc()
+    supply = np.zeros(shape)
+    supply[:, :, -1] = d * bulk * 2 * factor[:, :, -1] / H**2
+    supply = supply.ravel()[keep]
+    k = (monod.mu_max_per_s * monod.substrate_per_growth * het).ravel()[keep]
+    ks = monod.ks_substrate_kg_m3
+    s = np.full(keep.sum(), bulk)
+    for _ in range(30):
+        gap = matrix @ s - supply + k * s / (ks + s)
+        if np.linalg.norm(gap) < 1e-13 * np.linalg.norm(supply):
+            break
+        s -= spla.spsolve(matrix + sp.diags(k * ks / (ks + s) ** 2), gap)
+    assert s.min() > 0.1 * bulk and s.min() < 0.7 * bulk  # wet everywhere, but far from bulk
+    np.testing.assert_allclose(field.substrate[fluid], s, rtol=1e-6)
+    assert abs(report.substrate_imbalance) < 1e-6
