@@ -47,9 +47,9 @@ class Level:
         self.shape = self.diag.shape
         self.wrap_x, self.wrap_y = kern._wraps(self.shape)
         self.parallel = self.diag.size >= PARALLEL_CELLS
-        self.x = np.zeros(self.shape)
-        self.b = np.zeros(self.shape)
-        self.r = np.zeros(self.shape)
+        self.x = np.empty(self.shape)
+        self.b = np.empty(self.shape)
+        self.r = np.empty(self.shape)
 
     def residual(self, x, b, r):
         f = kern.residual_parallel if self.parallel else kern.residual_serial

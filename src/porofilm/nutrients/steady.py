@@ -103,16 +103,10 @@ class _NewtonWork:
     """Scratch arrays of one Newton solve (grid.shape)."""
 
     def __init__(self, shape):
-        self.gap = np.zeros(shape)
-        self.trial = np.zeros(shape)
-        self.trial_gap = np.zeros(shape)
-        self.step = np.zeros(shape)
-        self.step_active = np.zeros(shape)
-        self.l_step_active = np.zeros(shape)
-        self.extra = np.zeros(shape)
-        self.rhs = np.zeros(shape)
-        self.inactive = np.zeros(shape, dtype=bool)
-        self.jacobian = [np.zeros(shape) for _ in range(5)]
+        for name in ("gap", "trial", "trial_gap", "step", "step_active", "l_step_active", "extra", "rhs"):
+            setattr(self, name, np.empty(shape))
+        self.inactive = np.empty(shape, dtype=bool)
+        self.jacobian = [np.empty(shape) for _ in range(5)]
 
 
 def solve_nutrient(
