@@ -1,12 +1,19 @@
 """The structured operator and its multigrid-preconditioned CG (steady mode's linear solver)."""
 
+import itertools
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from porofilm.nutrients import NutrientGrid
-from porofilm.nutrients.multigrid import Hierarchy, Level, coarse_level, preconditioned_cg
+from porofilm.nutrients.multigrid import (
+    Hierarchy,
+    Level,
+    coarse_level,
+    preconditioned_cg,
+)
 from porofilm.nutrients.steady import StructuredOperator
 
 H = 1e-6
@@ -209,7 +216,7 @@ def test_gauss_seidel_sweeps_reduce_the_error_on_odd_periodic_axes():
         level.apply(x - exact, a_e)
         errors.append(np.vdot(x - exact, a_e))  # energy norm: symmetric Gauss-Seidel contracts it
     assert errors[-1] < 1e-3 * errors[0]
-    assert all(later < earlier for earlier, later in zip(errors, errors[1:]))
+    assert all(later < earlier for earlier, later in itertools.pairwise(errors))
 
 
 def test_steady_field_matches_a_direct_newton_solve_on_an_odd_grid_with_pillars():

@@ -395,12 +395,10 @@ def masked_jacobian(lwx, lwy, lwz, ldiag, inactive, extra, wx, wy, wz, absorb, d
                 else:
                     dropped = (lwx[i, j, k] - wx[i, j, k]) + (lwx[im, j, k] - wx[im, j, k])
                     dropped += (lwy[i, j, k] - wy[i, j, k]) + (lwy[i, jm, k] - wy[i, jm, k])
-                    kept = wx[i, j, k] + wx[im, j, k] + wy[i, j, k] + wy[i, jm, k] + wz[i, j, k]
                     if k < nz - 1:
                         dropped += lwz[i, j, k] - wz[i, j, k]
                     if k > 0:
                         dropped += lwz[i, j, k - 1] - wz[i, j, k - 1]
-                        kept += wz[i, j, k - 1]
                     absorb[i, j, k] = dropped + extra[i, j, k]
                     diag[i, j, k] = ldiag[i, j, k] + extra[i, j, k]
 

@@ -15,7 +15,6 @@ The kernels run on one thread, so sums have a fixed order.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 from porofilm.nutrients.multigrid_kernels import apply_serial

@@ -29,7 +29,12 @@ import numpy as np
 from porofilm.nutrients import multigrid_kernels as mg_kern
 from porofilm.nutrients import newton_kernels as newton_kern
 from porofilm.nutrients.grid import NutrientGrid
-from porofilm.nutrients.multigrid import PARALLEL_CELLS, Hierarchy, Level, preconditioned_cg
+from porofilm.nutrients.multigrid import (
+    PARALLEL_CELLS,
+    Hierarchy,
+    Level,
+    preconditioned_cg,
+)
 
 _MAX_CG_ITERATIONS = 500
 
