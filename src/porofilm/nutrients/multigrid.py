@@ -8,9 +8,11 @@ P^T A P of piecewise-constant interpolation P, whose coarse correction is known 
 small by about 2; 1/2 is the coarse rediscretisation that corrects it (measured on the
 64^3 benchmark: 24 CG iterations per warm step with 1/2, 45 with 1, 31 with 0.4, 23 to 25
 with 0.6 to 0.7). Sinks (absorb) are summed, as in P^T A P. The
-V-cycle (Brandt 1977, Math Comp 31:333) uses one red-black Gauss-Seidel sweep before and the
-reverse-order sweep after the coarse correction, and an exact (Cholesky) solve on the
-coarsest level, so it is a symmetric positive definite preconditioner. The hierarchy holds
+V-cycle (Brandt 1977, Math Comp 31:333) uses two red-black Gauss-Seidel sweeps before and
+the same sweeps in reverse order after the coarse correction, and an exact (Cholesky) solve
+on the coarsest level, so it is a symmetric positive definite preconditioner (two sweeps
+halve the CG iterations of one, 26 -> 13 per warm 64^3 step, and cut the time by 20 to 45 %
+on 64^3 and 128^3; three give 9 iterations and no further gain). The hierarchy holds
 only arrays derived from the operator it was built from: no state between solves.
 """
 
@@ -29,8 +31,13 @@ COARSEST_CELLS = 128
 FACE_FACTOR = 0.5
 """Coarse face weight / sum of the crossing fine faces (see the module docstring)."""
 
-PARALLEL_CELLS = 2**20
-"""Levels with at least this many cells use the multi-threaded kernels."""
+PARALLEL_CELLS = 2**22
+"""Levels with at least this many cells use the multi-threaded kernels (none up to 128^3:
+on the shared 2-core machine the threaded kernels were no faster with the workqueue layer
+and up to 10x slower with the OpenMP layer while other jobs ran)."""
+
+SMOOTHING_SWEEPS = 2
+"""Red-black Gauss-Seidel sweeps before and (reversed) after each coarse correction."""
 
 
 @dataclass
@@ -142,7 +149,8 @@ class Hierarchy:
         level = self.levels[n]
         below = self.levels[n + 1]
         x[...] = 0.0
-        level.smooth(x, b, forward=True)
+        for _ in range(SMOOTHING_SWEEPS):
+            level.smooth(x, b, forward=True)
         level.residual(x, b, level.r)
         if level.parallel:
             kern.restrict_parallel(level.r, below.b)
@@ -153,7 +161,8 @@ class Hierarchy:
             kern.prolong_add_parallel(below.x, level.diag, x)
         else:
             kern.prolong_add_serial(below.x, level.diag, x)
-        level.smooth(x, b, forward=False)
+        for _ in range(SMOOTHING_SWEEPS):
+            level.smooth(x, b, forward=False)
 
 
 @dataclass(frozen=True)
