@@ -5,9 +5,8 @@ independently, so odd and non-cubic periodic grids work; aggregation as in Braes
 Computing 55:379, and Vaněk, Mandel & Brezina 1996, Computing 56:179), with the coarse face
 weight ``face_factor`` x the sum of the fine faces that cross it: 1 is the Galerkin product
 P^T A P of piecewise-constant interpolation P, whose coarse correction is known to be too
-small by about 2; 1/2 is the coarse rediscretisation that corrects it (measured on the
-64^3 benchmark: 24 CG iterations per warm step with 1/2, 45 with 1, 31 with 0.4, 23 to 25
-with 0.6 to 0.7). Sinks (absorb) are summed, as in P^T A P. The
+small by about 2; 1/2 is the coarse rediscretisation that corrects it (CG iterations of a
+warm 64^3 benchmark step: 0.4: 21, 0.5: 13, 0.6: 16, 0.7: 23, 1: 39). Sinks (absorb) are summed, as in P^T A P. The
 V-cycle (Brandt 1977, Math Comp 31:333) uses two red-black Gauss-Seidel sweeps before and
 the same sweeps in reverse order after the coarse correction, and an exact (Cholesky) solve
 on the coarsest level, so it is a symmetric positive definite preconditioner (two sweeps
