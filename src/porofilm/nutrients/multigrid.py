@@ -7,12 +7,13 @@ weight ``face_factor`` x the sum of the fine faces that cross it: 1 is the Galer
 P^T A P of piecewise-constant interpolation P, whose coarse correction is known to be too
 small by about 2; 1/2 is the coarse rediscretisation that corrects it (CG iterations of a
 warm 64^3 benchmark step: 0.4: 21, 0.5: 13, 0.6: 16, 0.7: 23, 1: 39). Sinks (absorb) are
-summed, as in P^T A P. The V-cycle (Brandt 1977, Math Comp 31:333) uses two red-black Gauss-Seidel sweeps before and
-the same sweeps in reverse order after the coarse correction, and an exact (Cholesky) solve
-on the coarsest level, so it is a symmetric positive definite preconditioner (two sweeps
-halve the CG iterations of one, 26 -> 13 per warm 64^3 step, and cut the time by 20 to 45 %
-on 64^3 and 128^3; three give 9 iterations and no further gain). The hierarchy holds
-only arrays derived from the operator it was built from: no state between solves.
+summed, as in P^T A P. The V-cycle (Brandt 1977, Math Comp 31:333) uses two red-black
+Gauss-Seidel sweeps before and the same sweeps in reverse order after the coarse correction, and
+an exact (Cholesky) solve on the coarsest level, so it is a symmetric positive definite
+preconditioner (two sweeps halve the CG iterations of one, 26 -> 13 per warm 64^3 step, and
+cut the time by 20 to 45 % on 64^3 and 128^3; three give 9 iterations and no further gain).
+The hierarchy holds only arrays derived from the operator it was built from: no state
+between solves.
 """
 
 from __future__ import annotations
