@@ -258,3 +258,29 @@ def test_steady_field_matches_a_direct_newton_solve_on_an_odd_grid_with_pillars(
     assert s.min() > 0.1 * bulk and s.min() < 0.7 * bulk  # wet everywhere, but far from bulk
     np.testing.assert_allclose(field.substrate[fluid], s, rtol=1e-6)
     assert abs(report.substrate_imbalance) < 1e-6
+
+
+def test_a_closed_pore_without_sink_leaves_a_consistent_singular_system_solvable():
+    # the pore's block is singular (constants); a right-hand side with no net source in it
+    # is consistent, and CG with the V-cycle (pseudo-inverse on the coarsest level) solves it
+    shape = (8, 8, 12)
+    fluid = np.ones(shape, bool)
+    fluid[:, :, 5] = False  # a sealed floor: the cells below it form a closed pore
+    op = StructuredOperator(NutrientGrid(shape, H), fluid)
+    level = operator_level(op, 0.0)
+    rng = np.random.default_rng(14)
+    exact = np.where(fluid, rng.standard_normal(shape), 0.0)
+    exact[:, :, :5] -= exact[:, :, :5].mean()  # the pore part orthogonal to its null space
+    b = np.empty(shape)
+    level.apply(exact, b)
+    hierarchy = Hierarchy(level, coarsest_cells=8 * 8 * 12)  # the singular system on one level
+    assert hierarchy.coarsest.factor is None
+    x = np.empty(shape)
+    outcome = preconditioned_cg(Hierarchy(level), b, x, 1e-10, 200)
+    assert outcome.relative_residual <= 1e-10
+    np.testing.assert_allclose(x[:, :, 6:], exact[:, :, 6:], rtol=1e-6, atol=1e-6)
+    pore = x[:, :, :5] - x[:, :, :5].mean()  # determined up to a constant
+    np.testing.assert_allclose(pore, exact[:, :, :5], atol=1e-6)
+    direct = np.empty(shape)
+    hierarchy.vcycle(b, direct)  # one level: the pseudo-inverse itself
+    np.testing.assert_allclose(direct[:, :, 6:], exact[:, :, 6:], atol=1e-8)
