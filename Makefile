@@ -26,6 +26,8 @@ validation: $(STAMP)
 	$(BIN)/python -m pytest -q -m validation
 
 bench: $(STAMP)
+	# the peers (bayes_opt) and the previous nutrient solver (pyamg) that the benchmarks compare against
+	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done
 
 clean:
