@@ -24,9 +24,12 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     p = MechanicsParams()
     binding = np.zeros(2)
     fk.binding_masses(spec, mass, shell, 2, binding)
-    fk.pair_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, 2,
-                   np.array([50e-6] * 3), np.array([True, True, False]), p.contact_stiffness_n_m,
-                   p.contact_damping_per_s, ke, adhesion_reach, forces, np.zeros((1, 2, 3)))
+    # far from both walls and without drag: the pair alone
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, 2,
+                       np.array([50e-6] * 3), np.array([True, True, False]), p.contact_stiffness_n_m,
+                       p.contact_damping_per_s, ke, adhesion_reach, p.wall_stiffness_n_m, p.wall_damping_per_s,
+                       p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, p.anchor_stiffness, 0.0,
+                       np.zeros((2, 2, 3)), forces, np.zeros((1, 2, 3)))
     return forces
 
 
@@ -65,6 +68,17 @@ def test_eps_adhesion_matches_formula_inside_range_only():
     assert eps_particle[0, 0] == pytest.approx((2e-17 + 4e-17) * 1e8 * (d - 1.1e-6), rel=1e-12)
 
 
+def _body_forces(positions, velocities, radius, outer, mass, binding, p, shear, forces, update_history=True):
+    """Walls, anchoring and drag alone: particle_forces with an empty neighbour list."""
+    n = positions.shape[0]
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding, np.zeros(n + 1, dtype=np.int64),
+                       np.zeros(0, dtype=np.uint32), n, np.array([50e-6] * 3), np.array([True, True, False]),
+                       p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
+                       p.neighbour_skin_m, p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
+                       p.wall_friction, 10.0, update_history, p.anchor_stiffness, p.drag_kg_s, shear, forces,
+                       np.zeros((1, n, 3)))
+
+
 def test_wall_contact_and_anchoring():
     positions = np.array([[5e-6, 5e-6, 0.4e-6], [5e-6, 5e-6, 3e-6]])
     velocities = np.zeros((2, 3))
@@ -76,9 +90,9 @@ def test_wall_contact_and_anchoring():
     forces = np.zeros((2, 3))
     shear = np.zeros((2, 2, 3))
     p = MechanicsParams()
-    fk.wall_and_body_forces(positions, velocities, radius, outer, mass, shell, species, 2, 0.0, 50e-6,
-                            p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
-                            p.wall_friction, 10.0, True, p.anchor_stiffness, p.drag_kg_s, shear, forces)
+    binding = np.zeros(2)
+    fk.binding_masses(species, mass, shell, 2, binding)
+    _body_forces(positions, velocities, radius, outer, mass, binding, p, shear, forces)
     # particle 0: wall overlap 0.1 um plus anchoring (d = 0.4 um <= sqrt(2) R)
     expected = 2000 * 0.1e-6 + 50 * 1e-17 * (0.6e-6 - 0.4e-6)
     assert forces[0, 2] == pytest.approx(expected, rel=1e-12)
@@ -92,15 +106,12 @@ def test_wall_tangential_spring_is_capped_by_coulomb_friction():
     shear = np.zeros((1, 2, 3))
     forces = np.zeros((1, 3))
     p = MechanicsParams(drag_kg_s=0.0, anchor_stiffness=0.0, wall_damping_per_s=0.0)
-    args = (np.array([0.5e-6]), np.array([0.5e-6]), np.array([7.854e-17]), np.array([0.0]),
-            np.zeros(1, dtype=np.int8), 1, 0.0, 50e-6, p.wall_stiffness_n_m, p.wall_damping_per_s,
-            p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, 0.0, 0.0)
-    fk.wall_and_body_forces(positions, velocities, *args, shear, forces)
+    args = (np.array([0.5e-6]), np.array([0.5e-6]), np.array([7.854e-17]), np.array([0.0]), p)
+    _body_forces(positions, velocities, *args, shear, forces)
     normal = 2000 * 1e-9
     assert forces[0, 0] == pytest.approx(-p.wall_tangential_stiffness_n_m * 1e-10, rel=1e-12)
     for _ in range(2000):
-        forces[:] = 0
-        fk.wall_and_body_forces(positions, velocities, *args, shear, forces)
+        _body_forces(positions, velocities, *args, shear, forces)
     assert forces[0, 0] == pytest.approx(-1.5 * normal, rel=1e-12)
 
 

@@ -88,18 +88,14 @@ class Mechanics:
             self.force_buffers = np.zeros((self.force_buffers.shape[0], state.capacity, 3))
             self.binding = np.zeros(state.capacity)
         force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
-        force_kernels.pair_forces(
+        force_kernels.particle_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
             self.binding, self.offsets, self.indices, n, self.box, self.periodic,
             params.contact_stiffness_n_m, params.contact_damping_per_s, params.adhesion_stiffness_per_s2,
-            self.adhesion_reach, state.forces, self.force_buffers,
-        )
-        force_kernels.wall_and_body_forces(
-            state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
-            state.eps_mass, state.species, n, 0.0, self.box[2], params.wall_stiffness_n_m,
-            params.wall_damping_per_s, params.wall_tangential_stiffness_n_m, params.wall_friction,
-            self.scenario.integration.dt_s, update_history, params.anchor_stiffness, params.drag_kg_s,
-            state.wall_shear, state.forces,
+            self.adhesion_reach, params.wall_stiffness_n_m, params.wall_damping_per_s,
+            params.wall_tangential_stiffness_n_m, params.wall_friction, self.scenario.integration.dt_s,
+            update_history, params.anchor_stiffness, params.drag_kg_s, state.wall_shear, state.forces,
+            self.force_buffers,
         )
         if self.scaffold_kernel is not None:
             self.scaffold_kernel(state)

@@ -1,7 +1,7 @@
 """Forces of the NUFEB v1 model (Li et al. 2019, PLOS Comput Biol), SPEC section 5.
 
-All kernels write into ``forces`` (count, 3) in N. Pair forces assign; the per-particle
-kernels that follow add. Positions in m, velocities in m/s, masses in kg.
+:func:`particle_forces` assigns ``forces`` (count, 3) in N; the scaffold contact
+(``kernels.scaffold``) adds to it. Positions in m, velocities in m/s, masses in kg.
 """
 
 from __future__ import annotations
@@ -27,27 +27,106 @@ def binding_masses(species, mass, eps_mass, count, binding):
         binding[i] = adhesion_mass(species, mass, eps_mass, i)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def pair_forces(
-    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count,
-    box, periodic, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach, forces,
-    buffers,
+@njit(cache=True, inline="always")
+def _wall_and_body_force(
+    i, positions, velocities, radius, outer_radius, mass, binding, z_high, wall_stiffness, wall_damping,
+    wall_tangential_stiffness, wall_friction, dt, update_history, anchor_stiffness, drag, wall_shear,
 ):
-    """Hookean normal contact on inner radii plus EPS adhesion on outer radii, from a half list.
+    """Force on particle i (N) from the walls at z = 0 and z = z_high, anchoring and drag.
 
+    Wall contact (LAMMPS wall/gran hooke/history, no tangential damping): for a particle whose
+    inner radius overlaps a wall, normal force k_w (r - d) - m_i gamma_w v_n along the wall
+    normal, and a tangential history spring F_t = -k_t s with s the accumulated tangential
+    displacement ``wall_shear[i, wall]`` (m), capped at ``wall_friction`` x |F_n| (Coulomb);
+    s resets when contact ends. ``wall_tangential_stiffness`` = 0 disables the spring.
+    Anchoring (NUFEB fix walladh): with binding mass e > 0 and distance d to the nearer wall
+    with d^2 <= 2 R^2, F = k_anc e (R - d) along that wall's normal (R the outer radius).
+    Drag (LAMMPS fix viscous): F = -drag v, drag in kg/s.
+    """
+    z = positions[i, 2]
+    r = radius[i]
+    fx = -drag * velocities[i, 0]
+    fy = -drag * velocities[i, 1]
+    fz = -drag * velocities[i, 2]
+    for wall in range(2):
+        if wall == 0:
+            d = z
+            normal = 1.0
+        else:
+            d = z_high - z
+            normal = -1.0
+        if d < r and d > 0.0:
+            vn = velocities[i, 2] * normal
+            fn = wall_stiffness * (r - d) - mass[i] * wall_damping * vn
+            fz += fn * normal
+            if wall_tangential_stiffness > 0.0:
+                sx = wall_shear[i, wall, 0]
+                sy = wall_shear[i, wall, 1]
+                if update_history:
+                    sx += velocities[i, 0] * dt
+                    sy += velocities[i, 1] * dt
+                tx = -wall_tangential_stiffness * sx
+                ty = -wall_tangential_stiffness * sy
+                ft = math.sqrt(tx * tx + ty * ty)
+                cap = wall_friction * abs(fn)
+                if ft > cap:
+                    if ft > 0.0:
+                        scale = cap / ft
+                        sx *= scale
+                        sy *= scale
+                        tx *= scale
+                        ty *= scale
+                fx += tx
+                fy += ty
+                wall_shear[i, wall, 0] = sx
+                wall_shear[i, wall, 1] = sy
+                wall_shear[i, wall, 2] = 0.0
+        elif wall_shear[i, wall, 0] != 0.0 or wall_shear[i, wall, 1] != 0.0 or wall_shear[i, wall, 2] != 0.0:
+            # contact ended: reset the history (written only then: most particles touch no wall)
+            wall_shear[i, wall, 0] = 0.0
+            wall_shear[i, wall, 1] = 0.0
+            wall_shear[i, wall, 2] = 0.0
+    e = binding[i]
+    if anchor_stiffness > 0.0 and e > 0.0:
+        above = z_high - z
+        if z < above:
+            d = z
+            normal = 1.0
+        else:
+            d = above
+            normal = -1.0
+        R = outer_radius[i]
+        if d * d <= 2.0 * R * R:
+            fz += anchor_stiffness * e * (R - d) * normal
+    return fx, fy, fz
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def particle_forces(
+    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
+    contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+    wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history,
+    anchor_stiffness, drag, wall_shear, forces, buffers,
+):
+    """All forces but the scaffold's, into ``forces`` (count, 3) N: pairs, walls, anchoring, drag.
+
+    Pairs, from the half list ``offsets`` (count+1,) int64 / ``indices`` (n_pairs,) uint32 of
+    ``neighbors.build_neighbour_list``:
     Contact (LAMMPS gran/hooke, normal part): for overlap delta = r_i + r_j - d > 0,
     F_i = (k_n delta - m_eff gamma_n v_n) n_ij, m_eff = m_i m_j / (m_i + m_j),
     v_n = (v_i - v_j) . n_ij, n_ij the unit vector from j to i.
     Adhesion (NUFEB fix epsadh, flag 1): for R_i + R_j < d < 2 (R_i + R_j) and
     d < r_i + r_j + adhesion_reach, F_i = -(e_i + e_j) k_e (d - R_i - R_j) n_ij, with e the
-    binding EPS mass ``binding`` (count,) kg from :func:`binding_masses`. ``offsets`` (count+1,)
-    int64 and ``indices`` (n_pairs,) uint32: the half list of ``neighbors.build_neighbour_list``. ``adhesion_reach`` is
+    binding EPS mass ``binding`` (count,) kg from :func:`binding_masses`. ``adhesion_reach`` is
     NUFEB's neighbour skin (adhesion acts only on listed pairs); pass infinity to drop that limit.
     Units: k_n N/m, gamma_n 1/s, k_e 1/s^2.
     Both laws are evaluated for every listed pair and the one that applies is selected without
     a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at most one
     does): listed pairs are a random mix of contact, adhesion and neither, and mispredicted
     branches cost more than the arithmetic they would skip.
+    Per particle, :func:`_wall_and_body_force` (walls at z = 0 and z = box[2], k_w N/m,
+    gamma_w 1/s, k_t N/m, friction coefficient, dt s for the shear history, anchoring k_anc
+    1/s^2, drag kg/s), evaluated in the same pass, while the particle's data are loaded.
     Each of T threads takes a contiguous block of rows and accumulates F_i and -F_i on j, the
     first into ``forces`` itself and thread t > 0 into ``buffers[t - 1]`` (T - 1, >= count, 3);
     the blocks are then summed in thread order, so the result depends only on the positions
@@ -66,6 +145,11 @@ def pair_forces(
             buffer[i, 1] = 0.0
             buffer[i, 2] = 0.0
         for i in range(t * block, min(count, (t + 1) * block)):
+            fx, fy, fz = _wall_and_body_force(
+                i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
+                wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history,
+                anchor_stiffness, drag, wall_shear,
+            )
             xi = positions[i, 0]
             yi = positions[i, 1]
             zi = positions[i, 2]
@@ -76,9 +160,6 @@ def pair_forces(
             outer_i = outer_radius[i]
             mi = mass[i]
             ei = binding[i]
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
             # unsigned q and j: no negative-index wraparound code in the hottest loop (1.2x)
             for q in range(np.uint64(offsets[i]), np.uint64(offsets[i + 1])):
                 j = indices[q]
@@ -124,82 +205,3 @@ def pair_forces(
             forces[i, 0] = fx
             forces[i, 1] = fy
             forces[i, 2] = fz
-
-
-@njit(cache=True, parallel=True)
-def wall_and_body_forces(
-    positions, velocities, radius, outer_radius, mass, eps_mass, species, count,
-    z_low, z_high, wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction,
-    dt, update_history, anchor_stiffness, drag, wall_shear, forces,
-):
-    """Walls at z = z_low and z = z_high, wall anchoring, and viscous drag; added to forces.
-
-    Wall contact (LAMMPS wall/gran hooke/history, no tangential damping): for a particle whose
-    inner radius overlaps a wall, normal force k_w (r - d) - m_i gamma_w v_n along the wall
-    normal, and a tangential history spring F_t = -k_t s with s the accumulated tangential
-    displacement (m), capped at ``wall_friction`` x |F_n| (Coulomb); s resets when contact ends.
-    ``wall_tangential_stiffness`` = 0 disables the spring.
-    Anchoring (NUFEB fix walladh): with binding mass e > 0 and distance d to the nearer wall
-    with d^2 <= 2 R^2, F = k_anc e (R - d) along that wall's normal (R the outer radius).
-    Drag (LAMMPS fix viscous): F -= drag v, drag in kg/s.
-    """
-    for i in prange(count):
-        z = positions[i, 2]
-        r = radius[i]
-        fx = -drag * velocities[i, 0]
-        fy = -drag * velocities[i, 1]
-        fz = -drag * velocities[i, 2]
-        for wall in range(2):
-            if wall == 0:
-                d = z - z_low
-                normal = 1.0
-            else:
-                d = z_high - z
-                normal = -1.0
-            if d < r and d > 0.0:
-                vn = velocities[i, 2] * normal
-                fn = wall_stiffness * (r - d) - mass[i] * wall_damping * vn
-                fz += fn * normal
-                if wall_tangential_stiffness > 0.0:
-                    sx = wall_shear[i, wall, 0]
-                    sy = wall_shear[i, wall, 1]
-                    if update_history:
-                        sx += velocities[i, 0] * dt
-                        sy += velocities[i, 1] * dt
-                    tx = -wall_tangential_stiffness * sx
-                    ty = -wall_tangential_stiffness * sy
-                    ft = math.sqrt(tx * tx + ty * ty)
-                    cap = wall_friction * abs(fn)
-                    if ft > cap:
-                        if ft > 0.0:
-                            scale = cap / ft
-                            sx *= scale
-                            sy *= scale
-                            tx *= scale
-                            ty *= scale
-                    fx += tx
-                    fy += ty
-                    wall_shear[i, wall, 0] = sx
-                    wall_shear[i, wall, 1] = sy
-                    wall_shear[i, wall, 2] = 0.0
-            elif wall_shear[i, wall, 0] != 0.0 or wall_shear[i, wall, 1] != 0.0 or wall_shear[i, wall, 2] != 0.0:
-                # contact ended: reset the history (written only then: most particles touch no wall)
-                wall_shear[i, wall, 0] = 0.0
-                wall_shear[i, wall, 1] = 0.0
-                wall_shear[i, wall, 2] = 0.0
-        e = adhesion_mass(species, mass, eps_mass, i)
-        if anchor_stiffness > 0.0 and e > 0.0:
-            below = z - z_low
-            above = z_high - z
-            if below < above:
-                d = below
-                normal = 1.0
-            else:
-                d = above
-                normal = -1.0
-            R = outer_radius[i]
-            if d * d <= 2.0 * R * R:
-                fz += anchor_stiffness * e * (R - d) * normal
-        forces[i, 0] += fx
-        forces[i, 1] += fy
-        forces[i, 2] += fz
