@@ -5,9 +5,12 @@ for porofilm's models, raw relaxed coordinates for the seed recipe); ``train_y``
 (n, 1) and is to be maximized.
 
 Two recipes:
-- porofilm (default): Matern 5/2 kernel with one length scale per input (ARD) and BoTorch's
-  dimension-scaled log-normal length-scale prior (Hvarfner et al. 2024), outputs
-  standardized, Gaussian noise learned (simulations are stochastic).
+- porofilm (default): Matern 5/2 kernel with one length scale per input (ARD) and the
+  dimension-scaled log-normal length-scale prior of Hvarfner et al. (2024), outputs
+  standardized. A noisy objective (``noisy=True``: simulations are stochastic) gets a learned
+  Gaussian noise with a log-normal prior; a deterministic one a tiny fixed noise
+  (``deterministic_noise``), so that the model interpolates its data, as it should, instead
+  of explaining structure it has not resolved yet as noise.
 - seed recipe (``paper=True``): what bayes_opt did in the seed study, an isotropic Matern 5/2
   times a constant, outputs standardized, a fixed noise variance of 1e-6 (scikit-learn's
   ``alpha``), hyperparameters by maximum likelihood without priors.
@@ -16,22 +19,20 @@ Two recipes:
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import gpytorch
 import torch
-from botorch.fit import fit_gpytorch_mll
 from botorch.models import SingleTaskGP
 from botorch.models.transforms.outcome import Standardize
 from gpytorch.constraints import GreaterThan, Interval
 from gpytorch.kernels import ScaleKernel
 from gpytorch.likelihoods import GaussianLikelihood
 from gpytorch.means import ConstantMean
-from gpytorch.mlls import ExactMarginalLogLikelihood
 from gpytorch.priors import LogNormalPrior
 
 from porofilm.optimize.kernels import Matern52Kernel
+from porofilm.optimize.likelihood import FitProblem, Hyperparameters, fit_map
 
 from porofilm.validation import check_int_range, check_positive
 
@@ -44,21 +45,33 @@ class GPSettings:
 
     paper: use the seed recipe instead of porofilm's (see the module docstring).
     fixed_noise: noise variance on the standardized scale when ``paper`` is set.
+    noisy: learn the noise variance (porofilm's recipe); else fix it at ``deterministic_noise``.
+    deterministic_noise: noise variance (standardized scale) of a deterministic objective.
     fit_restarts: maximum-likelihood fits from different starting points; the best is kept
         (a single fit beyond ``restart_limit`` observations, where the likelihood is sharp).
     min_noise: lower bound of the learned noise variance (standardized scale).
+    fit_points: beyond this many observations the hyperparameters are fitted on a subset of
+        this size (a random draw seeded with the fit's seed); the model then
+        conditions on every observation. The likelihood of a few hundred points already
+        pins the hyperparameters, and the fit costs O(n^3) per step.
     """
 
     paper: bool = False
     fixed_noise: float = 1e-6
+    noisy: bool = True
+    deterministic_noise: float = 1e-6
     fit_restarts: int = 2
     min_noise: float = 1e-6
     restart_limit: int = 100
+    fit_points: int = 250
 
     def __post_init__(self) -> None:
         check_positive("GPSettings.fixed_noise", self.fixed_noise)
+        check_positive("GPSettings.deterministic_noise", self.deterministic_noise)
         check_int_range("GPSettings.fit_restarts", self.fit_restarts, 1, 100)
         check_positive("GPSettings.min_noise", self.min_noise)
+        check_int_range("GPSettings.restart_limit", self.restart_limit, 1, 1 << 30)
+        check_int_range("GPSettings.fit_points", self.fit_points, 10, 1 << 30)
 
 
 def build_gp(train_x: torch.Tensor, train_y: torch.Tensor, settings: GPSettings) -> SingleTaskGP:
@@ -76,17 +89,21 @@ def build_gp(train_x: torch.Tensor, train_y: torch.Tensor, settings: GPSettings)
     else:
         # Priors of Hvarfner et al. (2024), "Vanilla Bayesian optimization performs great in
         # high dimensions": log l ~ N(sqrt(2) + log(d)/2, 3), log noise ~ N(-4, 1).
-        lengthscale_prior = LogNormalPrior(loc=math.sqrt(2) + 0.5 * math.log(d), scale=math.sqrt(3))
+        lengthscale_prior = LogNormalPrior(*_lengthscale_prior(d))
         covar = Matern52Kernel(
             ard_num_dims=d,
             lengthscale_prior=lengthscale_prior,
-            lengthscale_constraint=GreaterThan(2.5e-2, transform=None, initial_value=lengthscale_prior.mode),
+            lengthscale_constraint=GreaterThan(_LENGTHSCALE_FLOOR, transform=None, initial_value=lengthscale_prior.mode),
         )
-        noise_prior = LogNormalPrior(loc=-4.0, scale=1.0)
-        likelihood = GaussianLikelihood(
-            noise_prior=noise_prior,
-            noise_constraint=GreaterThan(settings.min_noise, transform=None, initial_value=noise_prior.mode),
-        )
+        if settings.noisy:
+            noise_prior = LogNormalPrior(*_NOISE_PRIOR)
+            likelihood = GaussianLikelihood(
+                noise_prior=noise_prior,
+                noise_constraint=GreaterThan(settings.min_noise, transform=None, initial_value=noise_prior.mode),
+            )
+        else:
+            likelihood = GaussianLikelihood(noise_constraint=GreaterThan(1e-12))
+            likelihood.raw_noise.requires_grad_(False)
     model = SingleTaskGP(
         train_x,
         train_y,
@@ -96,6 +113,8 @@ def build_gp(train_x: torch.Tensor, train_y: torch.Tensor, settings: GPSettings)
     ).to(DTYPE)
     if settings.paper:
         model.likelihood.noise = torch.tensor(settings.fixed_noise, dtype=DTYPE)
+    elif not settings.noisy:
+        model.likelihood.noise = torch.tensor(settings.deterministic_noise, dtype=DTYPE)
     return model
 
 
@@ -139,27 +158,59 @@ def log_marginal_likelihood(model: SingleTaskGP) -> float:
         return float(prior.log_prob(train_y))
 
 
-def _loss(mll: ExactMarginalLogLikelihood) -> float:
-    model = mll.model
-    model.train()
-    with torch.no_grad():
-        output = model(*model.train_inputs)
-        value = float(mll(output, model.train_targets))
-    return -value
+_LENGTHSCALE_FLOOR = 2.5e-2
+_NOISE_PRIOR = (-4.0, 1.0)
 
 
-def _randomize(model: SingleTaskGP, generator: torch.Generator, paper: bool) -> None:
-    """A random starting point for the hyperparameters (log-uniform length scales)."""
-    kernel = model.covar_module.base_kernel if paper else model.covar_module
-    shape = kernel.lengthscale.shape
-    log_ls = torch.empty(shape, dtype=DTYPE).uniform_(math.log(0.05), math.log(2.0), generator=generator)
+def _lengthscale_prior(d: int) -> tuple[float, float]:
+    """(mu, sigma) of log l ~ N(sqrt(2) + log(d) / 2, 3) (Hvarfner et al. 2024)."""
+    return math.sqrt(2) + 0.5 * math.log(d), math.sqrt(3)
+
+
+def _fit_problem(model: SingleTaskGP, settings: GPSettings) -> FitProblem:
+    d = model.train_inputs[0].shape[-1]
+    if settings.paper:
+        return FitProblem(1, (1e-5, 1e5), True, (1e-5, 1e5), False, (1e-12, 1.0), None, None)
+    return FitProblem(
+        d, (_LENGTHSCALE_FLOOR, 1e4), False, (1.0, 1.0), settings.noisy, (settings.min_noise, 10.0),
+        _lengthscale_prior(d), _NOISE_PRIOR,
+    )
+
+
+def _kernel(model: SingleTaskGP, paper: bool):
+    return model.covar_module.base_kernel if paper else model.covar_module
+
+
+def _read(model: SingleTaskGP, paper: bool) -> Hyperparameters:
+    outputscale = float(model.covar_module.outputscale) if paper else 1.0
+    return Hyperparameters(
+        lengthscales=_kernel(model, paper).lengthscale.detach().reshape(-1).numpy().copy(),
+        outputscale=outputscale,
+        mean=float(model.mean_module.constant),
+        noise=float(model.likelihood.noise),
+    )
+
+
+def _write(model: SingleTaskGP, paper: bool, values: Hyperparameters) -> None:
+    kernel = _kernel(model, paper)
+    kernel.lengthscale = torch.as_tensor(values.lengthscales, dtype=DTYPE).reshape(kernel.lengthscale.shape)
+    if paper:
+        model.covar_module.outputscale = torch.tensor(values.outputscale, dtype=DTYPE)
+    model.mean_module.constant = torch.tensor(values.mean, dtype=DTYPE)
+    model.likelihood.noise = torch.tensor(values.noise, dtype=DTYPE)
+
+
+def _random_start(model: SingleTaskGP, generator: torch.Generator, paper: bool, learn_noise: bool) -> Hyperparameters:
+    """A random starting point for the hyperparameters (log-uniform length scales and noise)."""
+    start = _read(model, paper)
+    log_ls = torch.empty(start.lengthscales.shape, dtype=DTYPE).uniform_(math.log(0.05), math.log(2.0), generator=generator)
     scale = 1.0
     if paper:
         scale = float(model.train_inputs[0].max(0).values.sub(model.train_inputs[0].min(0).values).max().clamp_min(1e-3))
-    kernel.lengthscale = torch.exp(log_ls) * scale
-    if not paper:
+    noise = start.noise
+    if learn_noise:
         noise = math.exp(float(torch.empty(1, dtype=DTYPE).uniform_(math.log(1e-3), math.log(0.3), generator=generator)))
-        model.likelihood.noise = noise
+    return Hyperparameters((torch.exp(log_ls) * scale).numpy(), start.outputscale, start.mean, noise)
 
 
 def fit_gp(
@@ -170,33 +221,30 @@ def fit_gp(
 ) -> SingleTaskGP:
     """Fit the hyperparameters by maximum (a posteriori) likelihood; return the model in eval mode.
 
-    The first fit starts from ``warm_start`` (a previous model's state dict) when given, else
-    from the defaults; the others from random starting points. A fit that fails is skipped;
-    if every fit fails the model keeps its starting hyperparameters.
+    The objective is :func:`porofilm.optimize.likelihood.negative_log_posterior` on the
+    model's (standardized) training data. The first fit starts from ``warm_start`` (a
+    previous model's state dict) when given, else from the defaults; the others from random
+    starting points. A fit that fails is skipped; if every fit fails the model keeps its
+    starting hyperparameters.
     """
-    mll = ExactMarginalLogLikelihood(model.likelihood, model)
+    if warm_start is not None:
+        _load_hyperparameters(model, warm_start)
+    problem = _fit_problem(model, settings)
+    x = model.train_inputs[0].detach()
+    y = model.train_targets.detach()
     generator = torch.Generator().manual_seed(int(seed))
-    initial = {k: v.clone() for k, v in model.state_dict().items()}
-    best_state, best_loss = None, math.inf
-    n = model.train_inputs[0].shape[-2]
-    restarts = settings.fit_restarts if n <= settings.restart_limit else 1
+    initial = _read(model, settings.paper)
+    best, best_loss = None, math.inf
+    restarts = settings.fit_restarts if x.shape[-2] <= settings.restart_limit else 1
     for attempt in range(restarts):
-        model.load_state_dict(initial)
-        if attempt == 0 and warm_start is not None:
-            _load_hyperparameters(model, warm_start)
-        elif attempt > 0:
-            _randomize(model, generator, settings.paper)
+        start = initial if attempt == 0 else _random_start(model, generator, settings.paper, problem.learn_noise)
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                fit_gpytorch_mll(mll, optimizer_kwargs={"options": {"maxiter": 200}})
-            loss = _loss(mll)
-        except Exception:  # a failed fit (e.g. not positive definite) only loses one restart
+            fitted, loss = fit_map(x, y, start, problem)
+        except (torch.linalg.LinAlgError, RuntimeError, ValueError):  # a failed fit only loses one restart
             continue
         if math.isfinite(loss) and loss < best_loss:
-            best_loss = loss
-            best_state = {k: v.clone() for k, v in model.state_dict().items()}
-    model.load_state_dict(best_state if best_state is not None else initial)
+            best, best_loss = fitted, loss
+    _write(model, settings.paper, best if best is not None else initial)
     return model.eval()
 
 
@@ -222,6 +270,18 @@ def fit_surrogate(
     seed: int = 0,
     warm_start: dict[str, torch.Tensor] | None = None,
 ) -> SingleTaskGP:
-    """Build and fit the surrogate in one call; see :func:`build_gp` and :func:`fit_gp`."""
+    """Build and fit the surrogate in one call; see :func:`build_gp` and :func:`fit_gp`.
+
+    Beyond ``settings.fit_points`` observations the hyperparameters come from a fit on a
+    seeded random subset and the returned model conditions on all observations.
+    """
     with gpytorch.settings.cholesky_jitter(float_value=1e-6, double_value=1e-8):
-        return fit_gp(build_gp(train_x, train_y, settings), settings, seed, warm_start)
+        n = train_x.shape[-2]
+        if n <= settings.fit_points:
+            return fit_gp(build_gp(train_x, train_y, settings), settings, seed, warm_start)
+        generator = torch.Generator().manual_seed(int(seed))
+        subset = torch.randperm(n, generator=generator)[: settings.fit_points].sort().values
+        fitted = fit_gp(build_gp(train_x[subset], train_y[subset], settings), settings, seed, warm_start)
+        model = build_gp(train_x, train_y, settings)
+        _load_hyperparameters(model, hyperparameters(fitted))
+        return model.eval()

@@ -17,6 +17,21 @@ from gpytorch.kernels import Kernel
 SQRT5 = math.sqrt(5.0)
 
 
+def matern52(x1: torch.Tensor, x2: torch.Tensor, lengthscale: torch.Tensor, diag: bool = False) -> torch.Tensor:
+    """Matern 5/2 correlations of x1 (..., n, d) and x2 (..., m, d): (..., n, m), or (..., n) if diag.
+
+    lengthscale: (d,), (1, d) or a single value.
+    """
+    z1 = x1.div(lengthscale)
+    z2 = x2.div(lengthscale)
+    if diag:
+        squared = (z1 - z2).pow(2).sum(-1)
+    else:
+        squared = (z1.unsqueeze(-2) - z2.unsqueeze(-3)).pow(2).sum(-1)
+    r = squared.clamp_min(1e-300).sqrt()
+    return (1.0 + SQRT5 * r + (5.0 / 3.0) * r.pow(2)) * torch.exp(-SQRT5 * r)
+
+
 class Matern52Kernel(Kernel):
     """Matern nu = 5/2 with one length scale per input (ard_num_dims) or a shared one.
 
@@ -27,11 +42,4 @@ class Matern52Kernel(Kernel):
     has_lengthscale = True
 
     def forward(self, x1: torch.Tensor, x2: torch.Tensor, diag: bool = False, **params) -> torch.Tensor:
-        z1 = x1.div(self.lengthscale)
-        z2 = x2.div(self.lengthscale)
-        if diag:
-            r = (z1 - z2).pow(2).sum(-1).clamp_min(1e-300).sqrt()
-        else:
-            squared = (z1.unsqueeze(-2) - z2.unsqueeze(-3)).pow(2).sum(-1)
-            r = squared.clamp_min(1e-300).sqrt()
-        return (1.0 + SQRT5 * r + (5.0 / 3.0) * r.pow(2)) * torch.exp(-SQRT5 * r)
+        return matern52(x1, x2, self.lengthscale, diag=diag)

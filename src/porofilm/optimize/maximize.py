@@ -1,9 +1,11 @@
 """Maximizing an acquisition over a mixed integer-continuous box, integers enumerated.
 
 Every combination of the integer inputs is scored on a common quasi-random set of
-continuous points; the best point of every combination, and the best points overall, start
-a batched L-BFGS-B search over the continuous inputs only, the integer inputs held fixed.
-The integer inputs therefore only ever take admissible values and none is missed.
+continuous points, and on small Gaussian perturbations of the incumbents (the best designs so
+far, where the next good design most often lies once the model is confident). The best point
+of every combination, the best points overall and the best perturbation of each incumbent
+start a batched L-BFGS-B search over the continuous inputs only, the integer inputs held
+fixed. The integer inputs therefore only ever take admissible values and none is missed.
 """
 
 from __future__ import annotations
@@ -31,19 +33,29 @@ def maximize_mixed(
     bounds: torch.Tensor,
     integer_columns: Sequence[int],
     integer_grid: torch.Tensor,
-    raw_samples: int = 256,
-    n_restarts: int = 8,
+    raw_samples: int = 2048,
+    n_restarts: int = 10,
     seed: int = 0,
     exclude: torch.Tensor | None = None,
     exclude_tol: float = 1e-6,
+    incumbents: torch.Tensor | None = None,
+    around_samples: int = 64,
+    around_scale: float = 0.02,
 ) -> tuple[torch.Tensor, float]:
     """The maximizer of ``acquisition`` and its value.
 
     bounds: (2, d) lower and upper bounds of every input (the integer columns' bounds unused).
     integer_columns: the columns holding integer inputs, k of them.
     integer_grid: every admissible combination of their values, shape (m, k) (k may be 0).
+    raw_samples: quasi-random continuous points in all, spread over the m combinations (at
+        least 16 per combination).
+    n_restarts: gradient searches started from the best raw points (besides one per
+        combination and one per incumbent).
     exclude: points (e, d) the answer must not coincide with (to within ``exclude_tol`` in
         every coordinate), e.g. pending evaluations; the best other point is returned.
+    incumbents: points (s, d) with admissible integer values, e.g. the best observed designs;
+        ``around_samples`` perturbations of each (standard deviation ``around_scale`` times
+        each continuous input's range) are scored too.
     Returns x of shape (d,) and the acquisition value there.
     """
     dtype = bounds.dtype
@@ -54,7 +66,8 @@ def maximize_mixed(
     lower, upper = bounds[0, cont_cols], bounds[1, cont_cols]
 
     if cont_cols:
-        sobol = qmc.Sobol(len(cont_cols), scramble=True, seed=seed).random(raw_samples)
+        per_combination = max(16, -(-raw_samples // m))
+        sobol = qmc.Sobol(len(cont_cols), scramble=True, seed=seed).random(per_combination)
         cont = lower + torch.as_tensor(sobol, dtype=dtype) * (upper - lower)
     else:
         cont = torch.zeros(1, 0, dtype=dtype)
@@ -63,12 +76,24 @@ def maximize_mixed(
     x_raw[:, cont_cols] = cont.repeat(m, 1)
     if int_cols:
         x_raw[:, int_cols] = integer_grid.to(dtype).repeat_interleave(n_raw, dim=0)
+    n_grid = x_raw.shape[0]
+    n_inc = 0 if incumbents is None or not cont_cols else incumbents.shape[0]
+    if n_inc:
+        generator = torch.Generator().manual_seed(int(seed) % (1 << 62))
+        around = incumbents.to(dtype).repeat_interleave(around_samples, dim=0)
+        noise = torch.randn(around.shape[0], len(cont_cols), generator=generator, dtype=dtype)
+        around[:, cont_cols] = torch.clamp(around[:, cont_cols] + noise * around_scale * (upper - lower), lower, upper)
+        x_raw = torch.cat([x_raw, around])
     values = _evaluate(acquisition, x_raw)
 
     if cont_cols:
-        per_combo = values.reshape(m, n_raw)
+        finite = torch.nan_to_num(values, nan=-torch.inf)
+        per_combo = finite[:n_grid].reshape(m, n_raw)
         starts_idx = set((per_combo.argmax(dim=1) + torch.arange(m) * n_raw).tolist())
-        starts_idx.update(values.topk(min(n_restarts, values.numel())).indices.tolist())
+        starts_idx.update(finite.topk(min(n_restarts, finite.numel())).indices.tolist())
+        if n_inc:
+            per_incumbent = finite[n_grid:].reshape(n_inc, around_samples)
+            starts_idx.update((per_incumbent.argmax(dim=1) + n_grid + torch.arange(n_inc) * around_samples).tolist())
         starts = x_raw[sorted(starts_idx)]
         refined = _refine(acquisition, starts, cont_cols, lower, upper)
         candidates = torch.cat([x_raw, refined])
@@ -112,5 +137,5 @@ def _refine(
 
     z0 = starts[:, cont_cols].reshape(-1).numpy()
     box = list(zip(lower.repeat(b).tolist(), upper.repeat(b).tolist(), strict=True))
-    result = minimize(value_and_grad, z0, jac=True, method="L-BFGS-B", bounds=box, options={"maxiter": 100})
+    result = minimize(value_and_grad, z0, jac=True, method="L-BFGS-B", bounds=box, options={"maxiter": 200})
     return assemble(np.clip(result.x, [lo for lo, _ in box], [hi for _, hi in box]))

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 from scipy.stats import qmc
+from threadpoolctl import threadpool_limits
 
 from porofilm.optimize.acquisition import AcquisitionSettings, make_acquisition
 from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate
@@ -39,19 +40,24 @@ class SamplerSettings:
     acquisition: logei (default), ei, ucb, paper-ei or paper-ucb (the seed recipe).
     n_init: size of the scrambled Sobol initial design.
     xi: EI margin in objective units; kappa: UCB multiplier of the posterior std.
-    raw_samples: quasi-random continuous points scored per integer combination.
-    n_restarts: gradient searches started from the best raw points (besides one per combination).
+    raw_samples: quasi-random continuous points scored in all, spread over the integer
+        combinations (at least 16 each).
+    n_restarts: gradient searches started from the best raw points (besides one per
+        combination and one per incumbent).
+    n_incumbents: the best evaluated designs whose neighbourhoods are searched as well.
     fit_restarts: GP maximum-likelihood fits from different starts.
-    noisy: take f* (and the reported best) as the best posterior mean among evaluated points
-        rather than the best observed value.
+    noisy: the objective is stochastic: the GP learns its noise, and f* (and the reported
+        best) is the best posterior mean among evaluated points. Otherwise the GP has a tiny
+        fixed noise and f* is the best observed value.
     """
 
     acquisition: str = "logei"
     n_init: int = 10
     xi: float = 1e-4
     kappa: float = 2.0
-    raw_samples: int = 256
-    n_restarts: int = 8
+    raw_samples: int = 2048
+    n_restarts: int = 10
+    n_incumbents: int = 3
     fit_restarts: int = 2
     noisy: bool = True
 
@@ -62,6 +68,7 @@ class SamplerSettings:
         check_non_negative("kappa", self.kappa)
         check_int_range("raw_samples", self.raw_samples, 1, 1 << 20)
         check_int_range("n_restarts", self.n_restarts, 1, 10_000)
+        check_int_range("n_incumbents", self.n_incumbents, 0, 1000)
         check_int_range("fit_restarts", self.fit_restarts, 1, 100)
 
     @property
@@ -89,7 +96,7 @@ class BayesianSampler:
         self.space = space
         self.settings = settings
         self.seed = int(seed)
-        self.gp_settings = GPSettings(paper=settings.paper, fit_restarts=settings.fit_restarts)
+        self.gp_settings = GPSettings(paper=settings.paper, noisy=settings.noisy, fit_restarts=settings.fit_restarts)
         self.acq_settings = AcquisitionSettings(kind=settings.kind, xi=settings.xi, kappa=settings.kappa)
         if settings.paper:
             self._scale = torch.tensor(
@@ -159,7 +166,9 @@ class BayesianSampler:
         observed_values = np.asarray(observed_values, dtype=float).reshape(-1)
         if number < self.settings.n_init or observed_values.size < 2:
             return self.sobol_point(number)
-        with warnings.catch_warnings():
+        # One BLAS thread: L-BFGS-B's many small BLAS calls otherwise fight torch's threads
+        # for the cores and run several times slower.
+        with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"):
             # BoTorch's advice to prefer LogEI over EI, and jitter notices: both expected here.
             warnings.simplefilter("ignore")
             return self._propose_bo(number, observed_units, observed_values, pending_units)
@@ -170,9 +179,14 @@ class BayesianSampler:
         train_x = torch.as_tensor(observed_units, dtype=DTYPE) * scale
         if self.settings.noisy and not self.settings.paper:
             with torch.no_grad():
-                best_f = float(model.posterior(train_x).mean.max())
+                scores = model.posterior(train_x).mean.reshape(-1)
         else:
-            best_f = float(observed_values.max())
+            scores = torch.as_tensor(observed_values, dtype=DTYPE)
+        best_f = float(scores.max())
+        incumbents = None
+        if self.settings.n_incumbents and not self.settings.paper:
+            top = scores.topk(min(self.settings.n_incumbents, scores.numel())).indices
+            incumbents = train_x[top]
         pending = None
         if pending_units is not None and len(pending_units):
             pending = torch.as_tensor(np.asarray(pending_units), dtype=DTYPE) * scale
@@ -187,6 +201,7 @@ class BayesianSampler:
             n_restarts=self.settings.n_restarts,
             seed=self.seed * 100_003 + number,
             exclude=pending,
+            incumbents=incumbents,
         )
         unit = (x / scale).numpy()
         design = self._design_from_unit(unit)
@@ -196,7 +211,7 @@ class BayesianSampler:
 
     def fit(self, observed_units: np.ndarray, observed_values: np.ndarray, number: int = 0):
         """The fitted GP on (n, d) unit points and (n,) values (maximization)."""
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"):
             warnings.simplefilter("ignore")
             return self._fit(observed_units, observed_values, number)
 
