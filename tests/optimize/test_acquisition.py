@@ -84,3 +84,20 @@ def test_paper_recipe_floors_a_continuous_integer():
     relaxed = sampler.relaxed_values(proposal)["n_unit"]
     assert 1.0 <= relaxed < 16.0
     assert proposal.design["n_unit"] == math.floor(relaxed)
+
+
+def test_search_around_incumbents_finds_a_narrow_peak_the_raw_samples_miss():
+    """A spike of width 2e-3 next to an incumbent: 16 raw points cannot see it, the incumbent's neighbourhood does."""
+    peak = torch.tensor([0.613, 0.287], dtype=DT)
+
+    def spike(x: torch.Tensor) -> torch.Tensor:
+        return torch.exp(-((x[..., 0, :] - peak) ** 2).sum(-1) / (2 * 2e-3**2)) + 1e-3 * x[..., 0, 0]
+
+    bounds = torch.tensor([[0.0, 0.0], [1.0, 1.0]], dtype=DT)
+    empty = torch.zeros(1, 0, dtype=DT)
+    blind, blind_value = maximize_mixed(spike, bounds, (), empty, raw_samples=16, n_restarts=2, seed=0)
+    incumbent = (peak + torch.tensor([0.006, -0.004], dtype=DT)).unsqueeze(0)
+    x, value = maximize_mixed(spike, bounds, (), empty, raw_samples=16, n_restarts=2, seed=0, incumbents=incumbent)
+    assert blind_value < 0.5  # the check is not vacuous
+    assert value == pytest.approx(1.0 + 1e-3 * float(peak[0]), abs=1e-6)
+    torch.testing.assert_close(x, peak, atol=1e-5, rtol=0)

@@ -7,6 +7,7 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 
 from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate, gp_with_hyperparameters, log_marginal_likelihood
+from porofilm.optimize.likelihood import FitProblem, negative_log_posterior
 
 
 @pytest.fixture
@@ -57,3 +58,65 @@ def test_paper_recipe_has_one_length_scale_and_fixed_noise():
     model = fit_surrogate(x, y, GPSettings(paper=True))
     assert model.covar_module.base_kernel.lengthscale.numel() == 1
     assert model.likelihood.noise.item() == pytest.approx(1e-6, rel=1e-6)
+
+
+def test_fitted_objective_is_the_exact_marginal_likelihood_plus_log_normal_priors(data):
+    """The MAP objective pins the GP mathematics: its likelihood part equals scikit-learn's."""
+    x, y, _ = data
+    lengthscales, outputscale, noise, mean = torch.tensor([0.3, 0.8, 1.7], dtype=DTYPE), 1.9, 1e-2, 0.25
+    model = gp_with_hyperparameters(x, y, lengthscales, outputscale, noise, mean)
+    no_prior = FitProblem(3, (1e-3, 1e3), True, (1e-3, 1e3), True, (1e-6, 1.0), None, None)
+    args = (x, y.reshape(-1), lengthscales, torch.tensor(outputscale, dtype=DTYPE), torch.tensor(mean, dtype=DTYPE),
+            torch.tensor(noise, dtype=DTYPE))
+    loss = negative_log_posterior(*args, no_prior).item()
+    assert -loss == pytest.approx(log_marginal_likelihood(model), rel=1e-12)
+    mu, sigma = 0.4, 1.3
+    with_prior = FitProblem(3, (1e-3, 1e3), True, (1e-3, 1e3), True, (1e-6, 1.0), (mu, sigma), (mu, sigma))
+    log_l = torch.log(lengthscales)
+    log_prior = (-0.5 * ((log_l - mu) / sigma) ** 2 - log_l).sum() - 0.5 * ((math.log(noise) - mu) / sigma) ** 2 - math.log(noise)
+    assert negative_log_posterior(*args, with_prior).item() == pytest.approx(loss - log_prior.item(), rel=1e-12)
+
+
+def test_fit_reaches_a_stationary_point_of_the_posterior():
+    g = torch.Generator().manual_seed(2)
+    x = torch.rand(40, 2, generator=g, dtype=DTYPE)
+    y = torch.sin(4 * x[:, :1]) + 0.05 * torch.randn(40, 1, generator=g, dtype=DTYPE)
+    model = fit_surrogate(x, y, GPSettings(), seed=0)
+    ls = model.covar_module.lengthscale.detach().reshape(-1).clone().requires_grad_(True)
+    noise = model.likelihood.noise.detach().reshape(()).clone().requires_grad_(True)
+    mean = model.mean_module.constant.detach().reshape(()).clone().requires_grad_(True)
+    problem = FitProblem(2, (2.5e-2, 1e4), False, (1.0, 1.0), True, (1e-6, 10.0), (math.sqrt(2) + 0.5 * math.log(2), math.sqrt(3)), (-4.0, 1.0))
+    loss = negative_log_posterior(model.train_inputs[0], model.train_targets, ls, torch.tensor(1.0, dtype=DTYPE), mean, noise, problem)
+    grads = torch.autograd.grad(loss, (ls, noise, mean))
+    # Gradients with respect to the log-parameters (and the mean) vanish at an interior optimum.
+    assert float((grads[0] * ls).abs().max()) < 1e-3
+    assert abs(float(grads[1] * noise)) < 1e-3
+    assert abs(float(grads[2])) < 1e-3
+
+
+def test_deterministic_objective_gets_a_tiny_fixed_noise_and_interpolates():
+    g = torch.Generator().manual_seed(3)
+    x = torch.rand(30, 2, generator=g, dtype=DTYPE)
+    y = torch.sin(5 * x[:, :1]) * torch.cos(2 * x[:, 1:])
+    model = fit_surrogate(x, y, GPSettings(noisy=False, deterministic_noise=1e-6), seed=0)
+    assert model.likelihood.noise.item() == pytest.approx(1e-6, rel=1e-9)
+    with torch.no_grad():
+        posterior = model.posterior(x)
+    spread = float(y.std())
+    assert float((posterior.mean - y).abs().max()) < 1e-3 * spread
+    assert float(posterior.variance.sqrt().max()) < 1e-2 * spread
+
+
+def test_large_data_fit_on_a_subset_conditions_on_every_point():
+    g = torch.Generator().manual_seed(5)
+    x = torch.rand(120, 2, generator=g, dtype=DTYPE)
+    y = torch.sin(6 * x[:, :1]) + 0.1 * torch.randn(120, 1, generator=g, dtype=DTYPE)
+    settings = GPSettings(fit_points=40)
+    model = fit_surrogate(x, y, settings, seed=7)
+    again = fit_surrogate(x, y, settings, seed=7)
+    full = fit_surrogate(x, y, GPSettings(), seed=7)
+    assert model.train_inputs[0].shape[-2] == 120
+    assert torch.equal(model.covar_module.lengthscale, again.covar_module.lengthscale)
+    # Forty points already pin the length scale to within a factor of two of the full fit.
+    ratio = model.covar_module.lengthscale / full.covar_module.lengthscale
+    assert float(ratio.max()) < 2.0 and float(ratio.min()) > 0.5

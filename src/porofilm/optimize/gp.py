@@ -186,8 +186,8 @@ def _read(model: SingleTaskGP, paper: bool) -> Hyperparameters:
     return Hyperparameters(
         lengthscales=_kernel(model, paper).lengthscale.detach().reshape(-1).numpy().copy(),
         outputscale=outputscale,
-        mean=float(model.mean_module.constant),
-        noise=float(model.likelihood.noise),
+        mean=float(model.mean_module.constant.detach()),
+        noise=float(model.likelihood.noise.detach()),
     )
 
 

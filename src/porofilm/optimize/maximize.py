@@ -10,6 +10,7 @@ fixed. The integer inputs therefore only ever take admissible values and none is
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -21,6 +22,10 @@ AcquisitionCallable = Callable[[torch.Tensor], torch.Tensor]
 """x of shape (b, 1, d) -> values of shape (b,)."""
 
 _CHUNK = 2048
+# The joint search over all starts stops early (loose tolerances: it only has to find the
+# right basin); the winner is then polished alone to full precision.
+SEARCH_OPTIONS = {"maxiter": 100, "ftol": 1e-6, "gtol": 1e-4}
+POLISH_OPTIONS = {"maxiter": 200, "ftol": 1e-15, "gtol": 1e-10}
 
 
 def _evaluate(acquisition: AcquisitionCallable, x: torch.Tensor) -> torch.Tensor:
@@ -101,12 +106,22 @@ def maximize_mixed(
     else:
         candidates = x_raw
 
-    if exclude is not None and exclude.numel():
-        close = (candidates.unsqueeze(1) - exclude.to(dtype).unsqueeze(0)).abs().le(exclude_tol).all(-1).any(-1)
-        values = values.masked_fill(close, -torch.inf)
-    values = torch.nan_to_num(values, nan=-torch.inf)
+    values = torch.nan_to_num(values, nan=-torch.inf).masked_fill(_excluded(candidates, exclude, exclude_tol), -torch.inf)
     best = int(values.argmax())
-    return candidates[best].clone(), float(values[best])
+    x, value = candidates[best].clone(), float(values[best])
+    if cont_cols and math.isfinite(value):
+        polished = _refine(acquisition, x.unsqueeze(0), cont_cols, lower, upper, POLISH_OPTIONS)
+        polished_value = float(_evaluate(acquisition, polished)[0])
+        if polished_value > value and not bool(_excluded(polished, exclude, exclude_tol)[0]):
+            x, value = polished[0], polished_value
+    return x, value
+
+
+def _excluded(candidates: torch.Tensor, exclude: torch.Tensor | None, tol: float) -> torch.Tensor:
+    """Which of the candidates (c, d) coincide with a point of ``exclude`` (e, d): (c,) booleans."""
+    if exclude is None or not exclude.numel():
+        return torch.zeros(candidates.shape[0], dtype=torch.bool)
+    return (candidates.unsqueeze(1) - exclude.to(candidates.dtype).unsqueeze(0)).abs().le(tol).all(-1).any(-1)
 
 
 def _refine(
@@ -115,6 +130,7 @@ def _refine(
     cont_cols: list[int],
     lower: torch.Tensor,
     upper: torch.Tensor,
+    options: dict | None = None,
 ) -> torch.Tensor:
     """Batched L-BFGS-B over the continuous columns of ``starts`` (b, d); others fixed."""
     b = starts.shape[0]
@@ -137,5 +153,5 @@ def _refine(
 
     z0 = starts[:, cont_cols].reshape(-1).numpy()
     box = list(zip(lower.repeat(b).tolist(), upper.repeat(b).tolist(), strict=True))
-    result = minimize(value_and_grad, z0, jac=True, method="L-BFGS-B", bounds=box, options={"maxiter": 200})
+    result = minimize(value_and_grad, z0, jac=True, method="L-BFGS-B", bounds=box, options=options or SEARCH_OPTIONS)
     return assemble(np.clip(result.x, [lo for lo, _ in box], [hi for _, hi in box]))
