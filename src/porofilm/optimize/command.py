@@ -20,7 +20,7 @@ def jobqueue_cluster(kind: str, config_path: pathlib.Path | None):
 
     The table's keys are passed to SLURMCluster or PBSCluster (cores, memory, walltime,
     queue, account, job_extra_directives, ...); ``jobs`` (default 1) is how many batch jobs
-    to request. Returns (cluster, jobs).
+    to request. Returns (cluster, jobs, worker processes per job).
     """
     check_choice("cluster", kind, CLUSTERS)
     options: dict = {}
