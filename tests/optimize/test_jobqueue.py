@@ -153,3 +153,10 @@ def test_cluster_options_are_validated(tmp_path):
         jobqueue_cluster("slurm", broken)
     with pytest.raises(InputError, match="cluster"):
         jobqueue_cluster("lsf", None)
+
+
+@pytest.mark.parametrize("kind, command", [("slurm", "sbatch"), ("pbs", "qsub")])
+def test_a_cluster_without_its_batch_commands_is_refused(tmp_path, monkeypatch, kind, command):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(InputError, match=command):
+        jobqueue_cluster(kind, None)

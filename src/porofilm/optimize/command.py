@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pathlib
+import shutil
 import tomllib
 from typing import Annotated
 
@@ -35,6 +36,11 @@ def jobqueue_cluster(kind: str, config_path: pathlib.Path | None):
     import dask_jobqueue
 
     cls = dask_jobqueue.SLURMCluster if kind == "slurm" else dask_jobqueue.PBSCluster
+    # a job that cannot be submitted is only logged by dask-jobqueue, and the study would then
+    # wait for workers forever: refuse up front where the batch commands are missing
+    missing = [c for c in (cls.job_cls.submit_command, cls.job_cls.cancel_command) if shutil.which(c) is None]
+    if missing:
+        raise InputError("cluster", kind, f"needs {' and '.join(missing)} on PATH (run it on the cluster's login node)")
     return cls(**options), jobs, int(options.get("processes", 1))
 
 
