@@ -10,21 +10,27 @@ from numba import njit, prange
 from porofilm.sim.kernels.neighbors import minimum_image
 
 
+@njit(cache=True, inline="always")
+def _kicked(velocities, forces, mass, i, half_dt, speed_limit):
+    """Particle i's velocity after v += half_dt f / m, rescaled so that |v| <= speed_limit."""
+    inv_m = half_dt / mass[i]
+    vx = velocities[i, 0] + forces[i, 0] * inv_m
+    vy = velocities[i, 1] + forces[i, 1] * inv_m
+    vz = velocities[i, 2] + forces[i, 2] * inv_m
+    vsq = vx * vx + vy * vy + vz * vz
+    if vsq > speed_limit * speed_limit:
+        scale = speed_limit / math.sqrt(vsq)
+        vx *= scale
+        vy *= scale
+        vz *= scale
+    return vx, vy, vz
+
+
 @njit(cache=True, parallel=True)
 def half_kick(velocities, forces, mass, count, half_dt, speed_limit):
     """v += half_dt f / m, then rescale v so that |v| <= speed_limit (m/s)."""
-    limit_sq = speed_limit * speed_limit
     for i in prange(count):
-        inv_m = half_dt / mass[i]
-        vx = velocities[i, 0] + forces[i, 0] * inv_m
-        vy = velocities[i, 1] + forces[i, 1] * inv_m
-        vz = velocities[i, 2] + forces[i, 2] * inv_m
-        vsq = vx * vx + vy * vy + vz * vz
-        if vsq > limit_sq:
-            scale = speed_limit / math.sqrt(vsq)
-            vx *= scale
-            vy *= scale
-            vz *= scale
+        vx, vy, vz = _kicked(velocities, forces, mass, i, half_dt, speed_limit)
         velocities[i, 0] = vx
         velocities[i, 1] = vy
         velocities[i, 2] = vz
@@ -42,7 +48,6 @@ def kick_drift(positions, velocities, forces, mass, reference, count, half_dt, d
     with fewer rows than ``count`` when there is none (the displacement is then infinite).
     Returns (number of bad particles, largest displacement^2).
     """
-    limit_sq = speed_limit * speed_limit
     has_reference = reference.shape[0] >= count
     size = 4096
     chunks = max(1, (count + size - 1) // size)
@@ -52,16 +57,7 @@ def kick_drift(positions, velocities, forces, mass, reference, count, half_dt, d
         bad = 0
         worst = 0.0
         for i in range(chunk * size, min(count, (chunk + 1) * size)):
-            inv_m = half_dt / mass[i]
-            vx = velocities[i, 0] + forces[i, 0] * inv_m
-            vy = velocities[i, 1] + forces[i, 1] * inv_m
-            vz = velocities[i, 2] + forces[i, 2] * inv_m
-            vsq = vx * vx + vy * vy + vz * vz
-            if vsq > limit_sq:
-                scale = speed_limit / math.sqrt(vsq)
-                vx *= scale
-                vy *= scale
-                vz *= scale
+            vx, vy, vz = _kicked(velocities, forces, mass, i, half_dt, speed_limit)
             velocities[i, 0] = vx
             velocities[i, 1] = vy
             velocities[i, 2] = vz
