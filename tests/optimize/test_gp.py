@@ -6,7 +6,7 @@ import torch
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 
-from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate, gp_with_hyperparameters, log_marginal_likelihood
+from porofilm.optimize.gp import DTYPE, GPSettings, _fit_problem, fit_surrogate, gp_with_hyperparameters, log_marginal_likelihood
 from porofilm.optimize.likelihood import FitProblem, negative_log_posterior
 
 
@@ -75,6 +75,21 @@ def test_fitted_objective_is_the_exact_marginal_likelihood_plus_log_normal_prior
     log_l = torch.log(lengthscales)
     log_prior = (-0.5 * ((log_l - mu) / sigma) ** 2 - log_l).sum() - 0.5 * ((math.log(noise) - mu) / sigma) ** 2 - math.log(noise)
     assert negative_log_posterior(*args, with_prior).item() == pytest.approx(loss - log_prior.item(), rel=1e-12)
+    symmetric = FitProblem(3, (1e-3, 1e3), True, (1e-3, 1e3), True, (1e-6, 1.0), None, None, 0.1)
+    penalty = 0.1 * (lengthscales**2 + lengthscales**-2).sum().item()
+    assert negative_log_posterior(*args, symmetric).item() == pytest.approx(loss + penalty, rel=1e-12)
+
+
+def test_the_symmetric_length_scale_prior_keeps_an_irrelevant_input_long_but_finite():
+    """An input that y does not depend on gets a long length scale, held finite by the prior's
+    l^2 term (without it the fit runs to the upper bound of 1e4)."""
+    g = torch.Generator().manual_seed(3)
+    x = torch.rand(25, 2, generator=g, dtype=DTYPE)
+    y = torch.sin(6.0 * x[:, :1])
+    model = fit_surrogate(x, y, GPSettings(noisy=False))
+    lengthscales = model.covar_module.lengthscale.detach().reshape(-1)
+    assert lengthscales[0] < 0.5
+    assert 3.0 < lengthscales[1] < 20.0
 
 
 def test_fit_reaches_a_stationary_point_of_the_posterior():
@@ -85,7 +100,7 @@ def test_fit_reaches_a_stationary_point_of_the_posterior():
     ls = model.covar_module.lengthscale.detach().reshape(-1).clone().requires_grad_(True)
     noise = model.likelihood.noise.detach().reshape(()).clone().requires_grad_(True)
     mean = model.mean_module.constant.detach().reshape(()).clone().requires_grad_(True)
-    problem = FitProblem(2, (2.5e-2, 1e4), False, (1.0, 1.0), True, (1e-6, 10.0), (math.sqrt(2) + 0.5 * math.log(2), math.sqrt(3)), (-4.0, 1.0))
+    problem = _fit_problem(model, GPSettings())
     loss = negative_log_posterior(model.train_inputs[0], model.train_targets, ls, torch.tensor(1.0, dtype=DTYPE), mean, noise, problem)
     grads = torch.autograd.grad(loss, (ls, noise, mean))
     # Gradients with respect to the log-parameters (and the mean) vanish at an interior optimum.

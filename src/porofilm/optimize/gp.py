@@ -5,10 +5,11 @@ for porofilm's models, raw relaxed coordinates for the seed recipe); ``train_y``
 (n, 1) and is to be maximized.
 
 Two recipes:
-- porofilm (default): Matern 5/2 kernel with one length scale per input (ARD) and the
-  dimension-scaled log-normal length-scale prior of Hvarfner et al. (2024), outputs
+- porofilm (default): Matern 5/2 kernel with one length scale per input (ARD) on the unit
+  cube and a symmetric length-scale prior, log p(l) = -0.1 (l^2 + 1/l^2), outputs
   standardized. A noisy objective (``noisy=True``: simulations are stochastic) gets a learned
-  Gaussian noise with a log-normal prior; a deterministic one a tiny fixed noise
+  Gaussian noise with the log-normal prior of Hvarfner et al. (2024); a deterministic one a
+  tiny fixed noise
   (``deterministic_noise``), so that the model interpolates its data, as it should, instead
   of explaining structure it has not resolved yet as noise.
 - seed recipe (``paper=True``): what bayes_opt did in the seed study, an isotropic Matern 5/2
@@ -87,13 +88,12 @@ def build_gp(train_x: torch.Tensor, train_y: torch.Tensor, settings: GPSettings)
         likelihood = GaussianLikelihood(noise_constraint=GreaterThan(1e-12))
         likelihood.raw_noise.requires_grad_(False)
     else:
-        # Priors of Hvarfner et al. (2024), "Vanilla Bayesian optimization performs great in
-        # high dimensions": log l ~ N(sqrt(2) + log(d)/2, 3), log noise ~ N(-4, 1).
-        lengthscale_prior = LogNormalPrior(*_lengthscale_prior(d))
+        # Fitted with the symmetric length-scale prior (likelihood.FitProblem.lengthscale_penalty),
+        # started at its mode l = 1; the noise prior is that of Hvarfner et al. (2024), "Vanilla
+        # Bayesian optimization performs great in high dimensions": log noise ~ N(-4, 1).
         covar = Matern52Kernel(
             ard_num_dims=d,
-            lengthscale_prior=lengthscale_prior,
-            lengthscale_constraint=GreaterThan(_LENGTHSCALE_FLOOR, transform=None, initial_value=lengthscale_prior.mode),
+            lengthscale_constraint=GreaterThan(_LENGTHSCALE_FLOOR, transform=None, initial_value=1.0),
         )
         if settings.noisy:
             noise_prior = LogNormalPrior(*_NOISE_PRIOR)
@@ -162,9 +162,10 @@ _LENGTHSCALE_FLOOR = 2.5e-2
 _NOISE_PRIOR = (-4.0, 1.0)
 
 
-def _lengthscale_prior(d: int) -> tuple[float, float]:
-    """(mu, sigma) of log l ~ N(sqrt(2) + log(d) / 2, 3) (Hvarfner et al. 2024)."""
-    return math.sqrt(2) + 0.5 * math.log(d), math.sqrt(3)
+# a of the symmetric length-scale prior -a (l^2 + 1/l^2). Over 20 seeds x 40 evaluations of
+# bench_bo it beat the log-normal prior of Hvarfner et al. (2024) on Branin and Hartmann6 at
+# 20 and 40 evaluations and on Branin-MI and noisy Hartmann6 at 40 (docs/optimize.md).
+_LENGTHSCALE_PENALTY = 0.1
 
 
 def _fit_problem(model: SingleTaskGP, settings: GPSettings) -> FitProblem:
@@ -173,7 +174,7 @@ def _fit_problem(model: SingleTaskGP, settings: GPSettings) -> FitProblem:
         return FitProblem(1, (1e-5, 1e5), True, (1e-5, 1e5), False, (1e-12, 1.0), None, None)
     return FitProblem(
         d, (_LENGTHSCALE_FLOOR, 1e4), False, (1.0, 1.0), settings.noisy, (settings.min_noise, 10.0),
-        _lengthscale_prior(d), _NOISE_PRIOR,
+        None, _NOISE_PRIOR, _LENGTHSCALE_PENALTY,
     )
 
 

@@ -7,6 +7,9 @@ and noise variance v, the log marginal likelihood is (Rasmussen & Williams 2006,
 
 with L the Cholesky factor of K + v I. A log-normal prior LN(mu, sigma) on a positive
 hyperparameter h adds log p(h) = -(log h - mu)^2 / (2 sigma^2) - log h (constants dropped).
+The symmetric length-scale prior adds log p(l) = -a (l^2 + 1/l^2) per length scale: flat near
+l = 1 (the unit cube's width) and steep towards both very short and very long scales, the
+shape of the default prior of Optuna's GPSampler (written there on 1/l^2).
 
 The search runs over log l, log s, c and log v with L-BFGS-B (box bounds on the logs), with
 exact gradients from autograd. Working on the formulas directly, rather than through the
@@ -44,6 +47,7 @@ class FitProblem:
 
     lengthscale_prior / noise_prior: (mu, sigma) of log-normal priors, or None (no prior).
     learn_outputscale / learn_noise: whether s and v are free (else held at the start value).
+    lengthscale_penalty: a >= 0 of the symmetric length-scale prior (0: none).
     """
 
     n_lengthscales: int
@@ -54,6 +58,7 @@ class FitProblem:
     noise_bounds: tuple[float, float]
     lengthscale_prior: tuple[float, float] | None
     noise_prior: tuple[float, float] | None
+    lengthscale_penalty: float = 0.0
 
 
 def _log_normal_log_density(h: torch.Tensor, mu: float, sigma: float) -> torch.Tensor:
@@ -80,6 +85,8 @@ def negative_log_posterior(
     log_prior = torch.zeros((), dtype=x.dtype)
     if problem.lengthscale_prior is not None:
         log_prior = log_prior + _log_normal_log_density(lengthscales, *problem.lengthscale_prior)
+    if problem.lengthscale_penalty > 0.0:
+        log_prior = log_prior - problem.lengthscale_penalty * (lengthscales.pow(2) + lengthscales.pow(-2)).sum()
     if problem.noise_prior is not None and problem.learn_noise:
         log_prior = log_prior + _log_normal_log_density(noise, *problem.noise_prior)
     return -(log_likelihood + log_prior)
