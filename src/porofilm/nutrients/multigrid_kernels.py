@@ -45,23 +45,21 @@ def _wrap(i, n):
     return im, ip
 
 
+@njit(cache=True, inline="always")
+def _column(wx, wy, wz, diag, x, b, i, j, im, ip, jm, jp):
+    """The z columns (nz,) around cell column (i, j): x at it and its four face neighbours
+    (west, east, south, north), the weights of its west, own x, south and own y faces, its
+    z weights, diagonal and right-hand side."""
+    return (x[i, j], x[im, j], x[ip, j], x[i, jm], x[i, jp], wx[im, j], wx[i, j], wy[i, jm], wy[i, j],
+            wz[i, j], diag[i, j], b[i, j])
+
+
 @njit(cache=True)
 def _operator_row(wx, wy, wz, diag, x, b, out, i, j, im, ip, jm, jp, residual):
     """out[i, j, :] = (A x)[i, j, :], or (b - A x)[i, j, :] when ``residual``, for one z
     column (1-D loops)."""
     nz = x.shape[2]
-    xc = x[i, j]
-    xw = x[im, j]
-    xe = x[ip, j]
-    xs = x[i, jm]
-    xn = x[i, jp]
-    wxw = wx[im, j]
-    wxc = wx[i, j]
-    wys = wy[i, jm]
-    wyc = wy[i, j]
-    wzc = wz[i, j]
-    dc = diag[i, j]
-    bc = b[i, j]
+    xc, xw, xe, xs, xn, wxw, wxc, wys, wyc, wzc, dc, bc = _column(wx, wy, wz, diag, x, b, i, j, im, ip, jm, jp)
     oc = out[i, j]
     for k in range(nz):
         s = wxw[k] * xw[k] + wxc[k] * xe[k] + wys[k] * xs[k] + wyc[k] * xn[k]
@@ -76,49 +74,41 @@ def _operator_row(wx, wy, wz, diag, x, b, out, i, j, im, ip, jm, jp, residual):
 
 
 @njit(cache=True)
-def _residual_layer(wx, wy, wz, diag, x, b, r, i):
+def _operator_layer(wx, wy, wz, diag, x, b, out, i, residual):
+    """:func:`_operator_row` over the x layer i."""
     nx, ny = x.shape[0], x.shape[1]
     im, ip = _wrap(i, nx)
     for j in range(ny):
         jm, jp = _wrap(j, ny)
-        _operator_row(wx, wy, wz, diag, x, b, r, i, j, im, ip, jm, jp, True)
+        _operator_row(wx, wy, wz, diag, x, b, out, i, j, im, ip, jm, jp, residual)
 
 
 @njit(cache=True, parallel=True)
 def residual_parallel(wx, wy, wz, diag, x, b, r):
     """r = b - A x (all arrays (nx, ny, nz)); parallel over x layers."""
     for i in prange(x.shape[0]):
-        _residual_layer(wx, wy, wz, diag, x, b, r, i)
+        _operator_layer(wx, wy, wz, diag, x, b, r, i, True)
 
 
 @njit(cache=True)
 def residual_serial(wx, wy, wz, diag, x, b, r):
     """r = b - A x, one thread (coarse levels)."""
     for i in range(x.shape[0]):
-        _residual_layer(wx, wy, wz, diag, x, b, r, i)
-
-
-@njit(cache=True)
-def _apply_layer(wx, wy, wz, diag, x, out, i):
-    nx, ny = x.shape[0], x.shape[1]
-    im, ip = _wrap(i, nx)
-    for j in range(ny):
-        jm, jp = _wrap(j, ny)
-        _operator_row(wx, wy, wz, diag, x, x, out, i, j, im, ip, jm, jp, False)
+        _operator_layer(wx, wy, wz, diag, x, b, r, i, True)
 
 
 @njit(cache=True, parallel=True)
 def apply_parallel(wx, wy, wz, diag, x, out):
     """out = A x; parallel over x layers."""
     for i in prange(x.shape[0]):
-        _apply_layer(wx, wy, wz, diag, x, out, i)
+        _operator_layer(wx, wy, wz, diag, x, x, out, i, False)
 
 
 @njit(cache=True)
 def apply_serial(wx, wy, wz, diag, x, out):
     """out = A x, one thread."""
     for i in range(x.shape[0]):
-        _apply_layer(wx, wy, wz, diag, x, out, i)
+        _operator_layer(wx, wy, wz, diag, x, x, out, i, False)
 
 
 @njit(cache=True, inline="always")
@@ -134,18 +124,7 @@ def _relax_cell(wx, wy, wz, diag, x, b, i, j, k, im, ip, jm, jp, nz):
 def _relax_row(wx, wy, wz, diag, x, b, i, j, im, ip, jm, jp, k0):
     """Gauss-Seidel on cells k0, k0 + 2, ... of one z column (neighbours of another colour)."""
     nz = x.shape[2]
-    xc = x[i, j]
-    xw = x[im, j]
-    xe = x[ip, j]
-    xs = x[i, jm]
-    xn = x[i, jp]
-    wxw = wx[im, j]
-    wxc = wx[i, j]
-    wys = wy[i, jm]
-    wyc = wy[i, j]
-    wzc = wz[i, j]
-    dc = diag[i, j]
-    bc = b[i, j]
+    xc, xw, xe, xs, xn, wxw, wxc, wys, wyc, wzc, dc, bc = _column(wx, wy, wz, diag, x, b, i, j, im, ip, jm, jp)
     for k in range(k0, nz, 2):
         d = dc[k]
         if d == 0.0:

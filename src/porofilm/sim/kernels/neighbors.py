@@ -51,6 +51,14 @@ def _stencil_offsets(n, periodic):
 
 
 @njit(cache=True, inline="always")
+def _neighbour_cell(c, n, periodic):
+    """Cell index c on an axis of n cells, wrapped if periodic; -1 if outside a walled axis."""
+    if periodic:
+        return c % n
+    return c if 0 <= c < n else -1
+
+
+@njit(cache=True, inline="always")
 def minimum_image(d, length, periodic):
     """Shortest periodic image of a coordinate difference d along an axis of this length."""
     if periodic:
@@ -81,16 +89,12 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
             ri = radius[i] + reach
             found = 0
             for a in range(lo_x, hi_x + 1):
-                n0 = c0 + a
-                if periodic[0]:
-                    n0 = n0 % nx
-                elif n0 < 0 or n0 >= nx:
+                n0 = _neighbour_cell(c0 + a, nx, periodic[0])
+                if n0 < 0:
                     continue
                 for b in range(lo_y, hi_y + 1):
-                    n1 = c1 + b
-                    if periodic[1]:
-                        n1 = n1 % ny
-                    elif n1 < 0 or n1 >= ny:
+                    n1 = _neighbour_cell(c1 + b, ny, periodic[1])
+                    if n1 < 0:
                         continue
                     # the z-neighbour cells of one (x, y) column are contiguous in the sort
                     column = (n0 * ny + n1) * nz
