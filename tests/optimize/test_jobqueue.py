@@ -15,6 +15,7 @@ import time
 
 import optuna
 import pytest
+from optimize_app import optimize_app
 from typer.testing import CliRunner
 
 from porofilm.errors import InputError
@@ -67,21 +68,6 @@ def _stand_in_batch_system(tmp_path: pathlib.Path, kind: str) -> pathlib.Path:
     return spool
 
 
-def _cli():
-    import typer
-
-    from porofilm.optimize.command import optimize_command
-
-    app = typer.Typer()
-    app.command("optimize")(optimize_command)
-
-    @app.callback()
-    def main():
-        pass
-
-    return app
-
-
 def _alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -108,7 +94,7 @@ def test_a_cluster_study_submits_jobs_runs_on_their_workers_and_cancels_them(tmp
         """))
     args = ["optimize", "--objective", "branin", "--budget", "6", "--n-init", "4", "--cluster", kind,
             "--cluster-config", str(config), "--out", str(tmp_path / "study"), "--quiet"]
-    result = CliRunner().invoke(_cli(), args)
+    result = CliRunner().invoke(optimize_app(), args)
     assert result.exit_code == 0, result.output
 
     scripts = sorted(spool.glob("job-*.sh"))

@@ -8,14 +8,13 @@ import time
 
 import optuna
 import pytest
-import typer
 from objectives import SlowBranin, Troublesome
+from optimize_app import optimize_app
 from optuna.trial import TrialState
 from typer.testing import CliRunner
 
 from porofilm.errors import InputError
 from porofilm.optimize import optimize
-from porofilm.optimize.command import optimize_command
 from porofilm.optimize.executors import ProcessExecutor
 from porofilm.optimize.study import evaluation_seed
 from porofilm.optimize.test_functions import BRANIN_MI_MINIMUM, TestObjective, objective_space
@@ -133,21 +132,10 @@ def test_resume_after_sigkill_continues_the_study_exactly(tmp_path):
     assert _summary(after) == _summary(reference.trials)
 
 
-def _cli():
-    app = typer.Typer()
-    app.command("optimize")(optimize_command)
-
-    @app.callback()
-    def main():
-        pass
-
-    return app
-
-
 def test_cli_runs_and_resumes_a_test_study(tmp_path):
     runner = CliRunner()
     args = ["optimize", "--objective", "branin", "--budget", "6", "--n-init", "4", "--out", str(tmp_path), "--quiet"]
-    first = runner.invoke(_cli(), args)
+    first = runner.invoke(optimize_app(), args)
     assert first.exit_code == 0, first.output
     url = f"sqlite:///{tmp_path / 'branin-logei-seed0.db'}"
     study = optuna.load_study(study_name="branin-logei-seed0", storage=url)
@@ -157,7 +145,7 @@ def test_cli_runs_and_resumes_a_test_study(tmp_path):
     assert attrs["direction"] == "minimize" and study.direction == optuna.study.StudyDirection.MINIMIZE
     first_trials = _summary(study.trials)
     args[4] = "9"
-    second = runner.invoke(_cli(), args)
+    second = runner.invoke(optimize_app(), args)
     assert second.exit_code == 0, second.output
     study = optuna.load_study(study_name="branin-logei-seed0", storage=url)
     assert len(study.trials) == 9 and _summary(study.trials)[:6] == first_trials
@@ -179,7 +167,7 @@ def test_cli_runs_and_resumes_a_test_study(tmp_path):
     ],
 )
 def test_cli_bad_input_raises_input_error(tmp_path, extra):
-    result = CliRunner().invoke(_cli(), ["optimize", *extra, "--out", str(tmp_path), "--quiet"])
+    result = CliRunner().invoke(optimize_app(), ["optimize", *extra, "--out", str(tmp_path), "--quiet"])
     assert isinstance(result.exception, InputError), result.output
 
 
