@@ -122,9 +122,8 @@ def test_neighbour_list_finds_exactly_the_pairs_in_range(rng=np.random.default_r
     radius = rng.uniform(0.3e-6, 0.7e-6, n)
     periodic = np.array([True, False, False])
     reach = 0.6e-6
-    cell = 2 * radius.max() + reach
-    n_cells = np.maximum(1, np.floor(box / cell)).astype(np.int64)
-    keys = neighbors.cell_keys(positions, n, box / n_cells, n_cells)
+    n_cells, sizes = neighbors.cell_grid(box, 2 * radius.max() + reach)
+    keys = neighbors.cell_keys(positions, n, sizes, n_cells)
     order = np.argsort(keys, kind="stable")
     positions, radius, keys = positions[order], radius[order], keys[order]
     starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))

@@ -52,9 +52,7 @@ class Mechanics:
         positions = state.positions if reference is None else reference
         reach = self.interaction_reach(state) + self.scenario.mechanics.verlet_skin_m
         largest = float(state.live("radius").max(initial=0.0))
-        cell_size = 2.0 * largest + reach
-        n_cells = np.maximum(1, np.floor(self.box / cell_size)).astype(np.int64)
-        sizes = self.box / n_cells
+        n_cells, sizes = neighbors.cell_grid(self.box, 2.0 * largest + reach)
         keys = neighbors.cell_keys(positions, n, sizes, n_cells)
         order = np.argsort(keys, kind="stable")
         if not np.array_equal(order, np.arange(n)):

@@ -3,13 +3,30 @@
 Axes x and y may be periodic (minimum image); z is always bounded by walls. A pair (i, j) is
 listed when its centre distance is below ``radius[i] + radius[j] + reach`` where ``reach`` is
 the interaction skin plus the Verlet skin (m). Particles are expected sorted by cell so that each
-cell's particles are contiguous; :func:`cell_keys` gives the key to sort by.
+cell's particles are contiguous; :func:`cell_keys` gives the key to sort by, :func:`cell_grid`
+the cells.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+
+
+Z_SLICES_PER_CELL = 4
+"""Cells are a cutoff wide in x and y and a quarter of one high: a particle's pair candidates
+then span 2 + 1/4 cutoffs in z instead of 3 (25 % fewer), at no cost, since the z cells of a
+column are contiguous in the sort and are scanned as one range."""
+
+
+def cell_grid(box: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    """(cells per axis (3,) int64, cell size per axis (3,) m) for pairs closer than ``cutoff`` m.
+
+    x and y cells are at least ``cutoff`` wide, z cells at least cutoff / Z_SLICES_PER_CELL high.
+    """
+    per_cutoff = np.array([1.0, 1.0, float(Z_SLICES_PER_CELL)])
+    n_cells = np.maximum(1, np.floor(box / cutoff * per_cutoff)).astype(np.int64)
+    return n_cells, box / n_cells
 
 
 @njit(cache=True)
@@ -71,45 +88,55 @@ def minimum_image(d, length, periodic):
 
 @njit(cache=True, parallel=True)
 def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, table):
-    """For every particle i, the j > i within radius_i + radius_j + reach, cell by cell."""
-    width = table.shape[1]
+    """For every particle i, the j > i within radius_i + radius_j + reach, column by column.
+
+    Each (x, y) column's up to 9 neighbour columns are found once; for a particle in z cell c,
+    the candidates of one neighbour column are its z cells c - Z_SLICES_PER_CELL ..
+    c + Z_SLICES_PER_CELL, one contiguous range of the sort.
+    """
+    width = table.shape[1] - 1  # the last column takes the stores past a full row
     nx, ny, nz = n_cells[0], n_cells[1], n_cells[2]
     lo_x, hi_x = _stencil_offsets(nx, periodic[0])
     lo_y, hi_y = _stencil_offsets(ny, periodic[1])
-    for cell in prange(nx * ny * nz):
-        if starts[cell] == starts[cell + 1]:
+    for column in prange(nx * ny):
+        c0 = column // ny
+        c1 = column % ny
+        if starts[column * nz] == starts[(column + 1) * nz]:
             continue
-        c2 = cell % nz
-        c1 = (cell // nz) % ny
-        c0 = cell // (nz * ny)
-        for i in range(starts[cell], starts[cell + 1]):
-            xi = positions[i, 0]
-            yi = positions[i, 1]
-            zi = positions[i, 2]
-            ri = radius[i] + reach
-            found = 0
-            for a in range(lo_x, hi_x + 1):
-                n0 = _neighbour_cell(c0 + a, nx, periodic[0])
-                if n0 < 0:
-                    continue
-                for b in range(lo_y, hi_y + 1):
-                    n1 = _neighbour_cell(c1 + b, ny, periodic[1])
-                    if n1 < 0:
-                        continue
-                    # the z-neighbour cells of one (x, y) column are contiguous in the sort
-                    column = (n0 * ny + n1) * nz
-                    first = starts[column + max(c2 - 1, 0)]
-                    last = starts[column + min(c2 + 1, nz - 1) + 1]
-                    for j in range(np.uint64(max(first, i + 1)), np.uint64(last)):
+        neighbour_bases = np.empty(9, dtype=np.int64)
+        n_neighbours = 0
+        for a in range(lo_x, hi_x + 1):
+            n0 = _neighbour_cell(c0 + a, nx, periodic[0])
+            if n0 < 0:
+                continue
+            for b in range(lo_y, hi_y + 1):
+                n1 = _neighbour_cell(c1 + b, ny, periodic[1])
+                if n1 >= 0:
+                    neighbour_bases[n_neighbours] = (n0 * ny + n1) * nz
+                    n_neighbours += 1
+        for c2 in range(nz):
+            cell = column * nz + c2
+            low = max(c2 - Z_SLICES_PER_CELL, 0)
+            high = min(c2 + Z_SLICES_PER_CELL, nz - 1) + 1
+            for i in range(starts[cell], starts[cell + 1]):
+                xi = positions[i, 0]
+                yi = positions[i, 1]
+                zi = positions[i, 2]
+                ri = radius[i] + reach
+                found = 0
+                for m in range(n_neighbours):
+                    base = neighbour_bases[m]
+                    first = max(starts[base + low], i + 1)
+                    for j in range(np.uint64(first), np.uint64(starts[base + high])):
                         dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
                         dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
                         dz = zi - positions[j, 2]
                         cut = ri + radius[j]
-                        if dx * dx + dy * dy + dz * dz < cut * cut:
-                            if found < width:
-                                table[i, found] = j
-                            found += 1
-            counts[i] = found
+                        # store unconditionally and advance only on a hit: ~1 in 10 candidates is
+                        # one, too irregular for the branch predictor
+                        table[i, min(found, width)] = j
+                        found += dx * dx + dy * dy + dz * dz < cut * cut
+                counts[i] = found
 
 
 @njit(cache=True, parallel=True)
@@ -124,7 +151,8 @@ def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic
     """Half neighbour list in CSR form: the neighbours j > i of i are indices[offsets[i]:offsets[i+1]].
 
     positions (count, 3) m sorted by cell; radius (count,) m; keys (count,) sorted cell keys;
-    starts from :func:`cell_starts`; n_cells (3,) int64; box (3,) m; periodic (3,) bool.
+    starts from :func:`cell_starts`; n_cells (3,) int64 from :func:`cell_grid` (or coarser);
+    box (3,) m; periodic (3,) bool.
     Returns (offsets (count+1,) int64, indices (n_pairs,) uint32; unsigned, so that kernels index
     with them without numba's negative-index wraparound). One pass over the cells fills a
     table of ``width_hint`` columns (repeated wider if some particle has more neighbours). The
@@ -135,7 +163,7 @@ def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic
     counts = np.zeros(count, dtype=np.int64)
     width = max(int(width_hint), 1)
     while True:
-        table = np.empty((count, width), dtype=np.uint32)
+        table = np.empty((count, width + 1), dtype=np.uint32)
         _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, table)
         widest = int(counts.max(initial=0))
         if widest <= width:
