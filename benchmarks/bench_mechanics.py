@@ -6,7 +6,8 @@ amortized at the rate the run loop needs it, all forces, half kick) and the same
 with NumPy and scipy's cKDTree, in the same process. It prints particle-steps per wall second,
 per CPU second (the process's CPU time, which includes threads spinning while they wait) and
 with one thread, the ratio to the NumPy version, the CPU cost per particle relative to the
-smallest N (linearity) and the peak memory per particle.
+smallest N (linearity) and the peak memory per particle. Each porofilm figure is the median
+of three consecutive trials (the machine is shared and noisy).
 
     python benchmarks/bench_mechanics.py [N ...]
 """
@@ -51,30 +52,37 @@ def dense_packing(n: int, seed: int = 0) -> tuple[Scenario, ParticleState]:
     return scenario, state
 
 
-def porofilm_step_seconds(scenario: Scenario, state: ParticleState, steps: int) -> tuple[float, float, float]:
-    """(wall seconds per step, process CPU seconds per step, neighbour-list builds per step)."""
+def porofilm_step_seconds(
+    scenario: Scenario, state: ParticleState, steps: int, trials: int = 3
+) -> tuple[float, float, float]:
+    """(wall seconds per step, process CPU seconds per step, neighbour-list builds per step).
+
+    ``trials`` consecutive runs of ``steps`` steps each; each figure is the median over the
+    trials of that trial's mean (a mean over steps, so that the list rebuilds are amortized).
+    """
     mechanics = Mechanics(scenario)
     mechanics.rebuild(state)
     mechanics.compute_forces(state, update_history=True)
     integration = scenario.integration
     box, periodic = mechanics.box, mechanics.periodic
-    times = []
-    builds_before = mechanics.builds
-    cpu_start = time.process_time()
-    for _ in range(steps):
-        start = time.perf_counter()
-        _, moved_sq = integrate.kick_drift(
-            state.positions, state.velocities, state.forces, state.mass, mechanics.reference, state.count,
-            5.0, integration.dt_s, integration.speed_limit_m_s, box, periodic,
-        )
-        if mechanics.needs_rebuild(state, moved_sq):
-            mechanics.rebuild(state)
-        mechanics.compute_forces(state, update_history=True)
-        integrate.half_kick(state.velocities, state.forces, state.mass, state.count, 5.0, integration.speed_limit_m_s)
-        times.append(time.perf_counter() - start)
-    cpu = time.process_time() - cpu_start
-    rebuilds = mechanics.builds - builds_before
-    return sum(times) / steps, cpu / steps, rebuilds / steps
+    walls, cpus, rates = [], [], []
+    for _ in range(trials):
+        builds_before = mechanics.builds
+        cpu_start = time.process_time()
+        wall_start = time.perf_counter()
+        for _ in range(steps):
+            _, moved_sq = integrate.kick_drift(
+                state.positions, state.velocities, state.forces, state.mass, mechanics.reference, state.count,
+                5.0, integration.dt_s, integration.speed_limit_m_s, box, periodic,
+            )
+            if mechanics.needs_rebuild(state, moved_sq):
+                mechanics.rebuild(state)
+            mechanics.compute_forces(state, update_history=True)
+            integrate.half_kick(state.velocities, state.forces, state.mass, state.count, 5.0, integration.speed_limit_m_s)
+        walls.append((time.perf_counter() - wall_start) / steps)
+        cpus.append((time.process_time() - cpu_start) / steps)
+        rates.append((mechanics.builds - builds_before) / steps)
+    return statistics.median(walls), statistics.median(cpus), statistics.median(rates)
 
 
 def numpy_step_seconds(scenario: Scenario, state: ParticleState, steps: int) -> float:

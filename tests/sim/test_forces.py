@@ -115,12 +115,20 @@ def test_wall_tangential_spring_is_capped_by_coulomb_friction():
     assert forces[0, 0] == pytest.approx(-1.5 * normal, rel=1e-12)
 
 
-def test_neighbour_list_finds_exactly_the_pairs_in_range(rng=np.random.default_rng(4)):
-    n = 400
-    box = np.array([12e-6, 12e-6, 12e-6])
+@pytest.mark.parametrize(
+    "box, periodic",
+    [
+        ((12e-6, 12e-6, 12e-6), (True, False, False)),
+        ((21e-6, 5e-6, 9e-6), (True, True, False)),  # odd column count, 2 periodic y columns
+        ((3e-6, 30e-6, 12e-6), (False, True, False)),  # a single x column
+    ],
+)
+def test_neighbour_list_finds_exactly_the_pairs_in_range(box, periodic, rng=np.random.default_rng(4)):
+    box = np.array(box)
+    n = int(400 * np.prod(box) / 12e-6**3)
     positions = rng.uniform(0, 1, (n, 3)) * box
     radius = rng.uniform(0.3e-6, 0.7e-6, n)
-    periodic = np.array([True, False, False])
+    periodic = np.array(periodic)
     reach = 0.6e-6
     n_cells, sizes = neighbors.cell_grid(box, 2 * radius.max() + reach)
     keys = neighbors.cell_keys(positions, n, sizes, n_cells)
@@ -129,7 +137,9 @@ def test_neighbour_list_finds_exactly_the_pairs_in_range(rng=np.random.default_r
     starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
     offsets, indices = neighbors.build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach)
     delta = positions[:, None, :] - positions[None, :, :]
-    delta[..., 0] -= box[0] * np.round(delta[..., 0] / box[0])
+    for axis in (0, 1):
+        if periodic[axis]:
+            delta[..., axis] -= box[axis] * np.round(delta[..., axis] / box[axis])
     distance = np.linalg.norm(delta, axis=-1)
     expected = np.triu(distance < radius[:, None] + radius[None, :] + reach, k=1)
     found = np.zeros((n, n), dtype=bool)
