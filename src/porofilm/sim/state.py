@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from porofilm.sim.kernels.permute import permute_rows
+
 HET = 0
 EPS = 1
 
@@ -114,9 +116,10 @@ class ParticleState:
 
     def reorder(self, order: np.ndarray) -> None:
         """Permute the live rows by ``order`` (shape (count,)), e.g. to sort by cell."""
+        order = np.ascontiguousarray(order, dtype=np.int64)
         for name in _ARRAY_FIELDS:
-            arr = getattr(self, name)
-            arr[: self.count] = arr[: self.count][order]
+            live = getattr(self, name)[: self.count]
+            permute_rows(live.reshape(self.count, -1), order)
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Copies of the live rows, keyed by field name (for checkpoints and snapshots)."""
