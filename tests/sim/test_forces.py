@@ -147,3 +147,44 @@ def test_neighbour_list_finds_exactly_the_pairs_in_range(box, periodic, rng=np.r
         found[i, indices[offsets[i]:offsets[i + 1]]] = True
     assert (found == expected).all()
     assert expected.sum() > n  # the test is not empty
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads, rng=np.random.default_rng(9)):
+    n, side = 300, 8e-6
+    box = np.array([side] * 3)
+    periodic = np.array([True, True, False])
+    positions = rng.uniform(0, 1, (n, 3)) * box
+    radius = rng.uniform(0.4e-6, 0.68e-6, n)
+    n_cells, sizes = neighbors.cell_grid(box, 2 * radius.max() + 0.7e-6)
+    keys = neighbors.cell_keys(positions, n, sizes, n_cells)
+    order = np.argsort(keys, kind="stable")
+    positions, radius, keys = positions[order], radius[order], keys[order]
+    starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
+    offsets, indices = neighbors.build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, 0.7e-6)
+    velocities = rng.normal(0, 1e-9, (n, 3))
+    mass = 150.0 * 4 / 3 * np.pi * radius**3
+    outer = 1.15 * radius
+    binding = 30.0 * 4 / 3 * np.pi * (outer**3 - radius**3)
+    p = MechanicsParams(drag_kg_s=0.0, anchor_stiffness=0.0, wall_stiffness_n_m=0.0, wall_damping_per_s=0.0)
+    forces = np.full((n, 3), np.nan)  # overwritten, not accumulated
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n, box, periodic,
+                       p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
+                       p.neighbour_skin_m, 0.0, 0.0, 0.0, p.wall_friction, 10.0, True, 0.0, 0.0,
+                       np.zeros((n, 2, 3)), forces, np.full((threads - 1, n, 3), np.nan))
+    # every pair within reach, directly (SPEC section 5)
+    delta = positions[:, None, :] - positions[None, :, :]
+    delta[..., :2] -= box[:2] * np.round(delta[..., :2] / box[:2])
+    d = np.linalg.norm(delta, axis=-1)
+    np.fill_diagonal(d, np.inf)
+    unit = delta / d[..., None]
+    radsum = radius[:, None] + radius[None, :]
+    outer_sum = outer[:, None] + outer[None, :]
+    vn = np.einsum("ijk,ijk->ij", velocities[:, None, :] - velocities[None, :, :], unit)
+    m_eff = mass[:, None] * mass[None, :] / (mass[:, None] + mass[None, :])
+    contact = np.where(d < radsum, p.contact_stiffness_n_m * (radsum - d) - m_eff * p.contact_damping_per_s * vn, 0.0)
+    adhesive = (d > outer_sum) & (d < 2 * outer_sum) & (d < radsum + p.neighbour_skin_m)
+    adhesion = np.where(adhesive, -(binding[:, None] + binding[None, :]) * p.adhesion_stiffness_per_s2 * (d - outer_sum), 0.0)
+    expected = ((contact + adhesion)[..., None] * unit).sum(axis=1)
+    assert np.count_nonzero(contact) > n and np.count_nonzero(adhesion) > n
+    np.testing.assert_allclose(forces, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
