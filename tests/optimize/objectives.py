@@ -35,3 +35,13 @@ class Troublesome:
         if params["n_unit"] == 15:
             time.sleep(self.hang_s)
         return float(branin(params["n_unit"] - 6.0, params["d_bar"]))
+
+
+@dataclass(frozen=True)
+class NumbaThreads:
+    """Returns the number of threads numba kernels get in the process that evaluates it."""
+
+    def __call__(self, params, seed):
+        import numba
+
+        return float(numba.get_num_threads())

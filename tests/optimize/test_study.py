@@ -8,14 +8,14 @@ import time
 
 import optuna
 import pytest
-from objectives import SlowBranin, Troublesome
+from objectives import NumbaThreads, SlowBranin, Troublesome
 from optimize_app import optimize_app
 from optuna.trial import TrialState
 from typer.testing import CliRunner
 
 from porofilm.errors import InputError
 from porofilm.optimize import optimize
-from porofilm.optimize.executors import ProcessExecutor
+from porofilm.optimize.executors import ProcessExecutor, available_cores
 from porofilm.optimize.study import evaluation_seed
 from porofilm.optimize.test_functions import BRANIN_MI_MINIMUM, TestObjective, objective_space
 
@@ -177,3 +177,19 @@ def test_resuming_with_another_acquisition_is_refused(tmp_path):
     with pytest.raises(InputError, match="acquisition"):
         optimize(SlowBranin(), SPACE, 3, acquisition="ucb", seed=0, storage=url, study_name="s", direction="minimize")
     assert math.isfinite(optuna.load_study(study_name="s", storage=url).best_value)
+
+
+def test_local_workers_share_the_cores_among_their_numba_threads():
+    executor = ProcessExecutor(2)
+    assert executor.threads_per_worker == max(1, available_cores() // 2)
+    try:
+        for key in range(2):
+            executor.submit(key, NumbaThreads(), {"n_unit": 1, "d_bar": 0.0}, key)
+        outcomes = []
+        while len(outcomes) < 2:
+            outcomes += executor.poll(timeout=60)
+    finally:
+        executor.close()
+    assert [outcome.value for _, outcome in outcomes] == [float(executor.threads_per_worker)] * 2
+    with pytest.raises(InputError, match="threads_per_worker"):
+        ProcessExecutor(2, threads_per_worker=0)

@@ -98,6 +98,14 @@ def _worker_loop(connection) -> None:
         connection.send((key, evaluate(objective, params, seed)))
 
 
+def available_cores() -> int:
+    """CPU cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity API on this platform
+        return os.cpu_count() or 1
+
+
 class ProcessExecutor:
     """A pool of ``workers`` local processes, each one evaluation at a time.
 
@@ -105,12 +113,20 @@ class ProcessExecutor:
     process's import path, so the calling script is never re-imported. An evaluation past its
     time limit is stopped by killing its process; a replacement starts on the next submission.
     A process that dies mid-evaluation yields an error.
+
+    Each worker runs its numba kernels on ``threads_per_worker`` threads, by default the
+    available cores divided among the workers (at least 1). Without this, every worker would
+    start a thread per core: on a 2-core machine two simulations with two OpenMP threads each
+    ran 20-50x slower than one thread each, the threads spinning while they wait for a core.
     """
 
     enforces_timeout = True
 
-    def __init__(self, workers: int = 1):
+    def __init__(self, workers: int = 1, threads_per_worker: int | None = None):
         self.capacity = check_int_range("workers", workers, 1, 4096)
+        if threads_per_worker is None:
+            threads_per_worker = max(1, available_cores() // self.capacity)
+        self.threads_per_worker = check_int_range("threads_per_worker", threads_per_worker, 1, available_cores())
         self._idle: list[tuple[subprocess.Popen, Connection]] = []
         self._busy: dict[int, tuple[subprocess.Popen, Connection]] = {}
 
@@ -119,7 +135,7 @@ class ProcessExecutor:
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
         process = subprocess.Popen(
-            [sys.executable, "-m", "porofilm.optimize.worker", str(child.fileno())],
+            [sys.executable, "-m", "porofilm.optimize.worker", str(child.fileno()), str(self.threads_per_worker)],
             pass_fds=(child.fileno(),),
             env=env,
             stdin=subprocess.DEVNULL,
