@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -6,8 +7,16 @@ import torch
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 
-from porofilm.optimize.gp import DTYPE, GPSettings, _fit_problem, fit_surrogate, gp_with_hyperparameters, log_marginal_likelihood
-from porofilm.optimize.likelihood import FitProblem, negative_log_posterior
+from porofilm.optimize.gp import (
+    DTYPE,
+    GPSettings,
+    _fit_problem,
+    _read,
+    fit_surrogate,
+    gp_with_hyperparameters,
+    log_marginal_likelihood,
+)
+from porofilm.optimize.likelihood import FitProblem, fit_map, negative_log_posterior
 
 
 @pytest.fixture
@@ -78,6 +87,10 @@ def test_fitted_objective_is_the_exact_marginal_likelihood_plus_log_normal_prior
     symmetric = FitProblem(3, (1e-3, 1e3), True, (1e-3, 1e3), True, (1e-6, 1.0), None, None, 0.1)
     penalty = 0.1 * (lengthscales**2 + lengthscales**-2).sum().item()
     assert negative_log_posterior(*args, symmetric).item() == pytest.approx(loss + penalty, rel=1e-12)
+    gamma = FitProblem(3, (1e-3, 1e3), True, (1e-3, 1e3), True, (1e-6, 1.0), None, None,
+                       outputscale_gamma=(2.0, 1.0), noise_gamma=(1.1, 30.0))
+    log_gamma = (math.log(outputscale) - outputscale) + (0.1 * math.log(noise) - 30.0 * noise)
+    assert negative_log_posterior(*args, gamma).item() == pytest.approx(loss - log_gamma, rel=1e-12)
 
 
 def test_the_symmetric_length_scale_prior_keeps_an_irrelevant_input_long_but_finite():
@@ -87,9 +100,30 @@ def test_the_symmetric_length_scale_prior_keeps_an_irrelevant_input_long_but_fin
     x = torch.rand(25, 2, generator=g, dtype=DTYPE)
     y = torch.sin(6.0 * x[:, :1])
     model = fit_surrogate(x, y, GPSettings(noisy=False))
-    lengthscales = model.covar_module.lengthscale.detach().reshape(-1)
-    assert lengthscales[0] < 0.5
+    lengthscales = model.covar_module.base_kernel.lengthscale.detach().reshape(-1)
+    assert lengthscales[0] < 0.6
     assert 3.0 < lengthscales[1] < 20.0
+    assert lengthscales[1] > 5.0 * lengthscales[0]
+
+
+def test_the_kernel_scale_is_learned_and_its_gamma_prior_holds_it_near_the_data_variance():
+    """On standardized data that a unit-variance process explains poorly (a smooth wave, a
+    straight line), the likelihood alone sends the kernel scale s far above 1; the prior
+    G(2, 1) keeps the fitted s above 1 but well below that maximum-likelihood value."""
+    g = torch.Generator().manual_seed(6)
+    x = torch.rand(30, 1, generator=g, dtype=DTYPE)
+    for y in (torch.sin(4 * math.pi * x), x.clone()):
+        model = fit_surrogate(x, y, GPSettings(noisy=False))
+        problem = _fit_problem(model, GPSettings(noisy=False))
+        assert problem.learn_outputscale and problem.outputscale_gamma is not None
+        data = (model.train_inputs[0], model.train_targets)
+        start = _read(model)
+        posterior, _ = fit_map(*data, start, problem)
+        likelihood, _ = fit_map(*data, start, dataclasses.replace(problem, outputscale_gamma=None))
+        fitted = model.covar_module.outputscale.item()
+        assert fitted == pytest.approx(posterior.outputscale, rel=1e-3)
+        assert 1.5 < fitted < 10.0
+        assert likelihood.outputscale > 2.0 * fitted
 
 
 def test_fit_reaches_a_stationary_point_of_the_posterior():
@@ -97,16 +131,18 @@ def test_fit_reaches_a_stationary_point_of_the_posterior():
     x = torch.rand(40, 2, generator=g, dtype=DTYPE)
     y = torch.sin(4 * x[:, :1]) + 0.05 * torch.randn(40, 1, generator=g, dtype=DTYPE)
     model = fit_surrogate(x, y, GPSettings(), seed=0)
-    ls = model.covar_module.lengthscale.detach().reshape(-1).clone().requires_grad_(True)
+    ls = model.covar_module.base_kernel.lengthscale.detach().reshape(-1).clone().requires_grad_(True)
     noise = model.likelihood.noise.detach().reshape(()).clone().requires_grad_(True)
     mean = model.mean_module.constant.detach().reshape(()).clone().requires_grad_(True)
+    scale = model.covar_module.outputscale.detach().reshape(()).clone().requires_grad_(True)
     problem = _fit_problem(model, GPSettings())
-    loss = negative_log_posterior(model.train_inputs[0], model.train_targets, ls, torch.tensor(1.0, dtype=DTYPE), mean, noise, problem)
-    grads = torch.autograd.grad(loss, (ls, noise, mean))
+    loss = negative_log_posterior(model.train_inputs[0], model.train_targets, ls, scale, mean, noise, problem)
+    grads = torch.autograd.grad(loss, (ls, noise, mean, scale))
     # Gradients with respect to the log-parameters (and the mean) vanish at an interior optimum.
     assert float((grads[0] * ls).abs().max()) < 1e-3
     assert abs(float(grads[1] * noise)) < 1e-3
     assert abs(float(grads[2])) < 1e-3
+    assert abs(float(grads[3] * scale)) < 1e-3
 
 
 def test_deterministic_objective_gets_a_tiny_fixed_noise_and_interpolates():
@@ -131,7 +167,7 @@ def test_large_data_fit_on_a_subset_conditions_on_every_point():
     again = fit_surrogate(x, y, settings, seed=7)
     full = fit_surrogate(x, y, GPSettings(), seed=7)
     assert model.train_inputs[0].shape[-2] == 120
-    assert torch.equal(model.covar_module.lengthscale, again.covar_module.lengthscale)
+    assert torch.equal(model.covar_module.base_kernel.lengthscale, again.covar_module.base_kernel.lengthscale)
     # Forty points already pin the length scale to within a factor of two of the full fit.
-    ratio = model.covar_module.lengthscale / full.covar_module.lengthscale
+    ratio = model.covar_module.base_kernel.lengthscale / full.covar_module.base_kernel.lengthscale
     assert float(ratio.max()) < 2.0 and float(ratio.min()) > 0.5

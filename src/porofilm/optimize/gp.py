@@ -5,13 +5,14 @@ for porofilm's models, raw relaxed coordinates for the seed recipe); ``train_y``
 (n, 1) and is to be maximized.
 
 Two recipes:
-- porofilm (default): Matern 5/2 kernel with one length scale per input (ARD) on the unit
-  cube and a symmetric length-scale prior, log p(l) = -0.1 (l^2 + 1/l^2), outputs
-  standardized. A noisy objective (``noisy=True``: simulations are stochastic) gets a learned
-  Gaussian noise with the log-normal prior of Hvarfner et al. (2024); a deterministic one a
-  tiny fixed noise
-  (``deterministic_noise``), so that the model interpolates its data, as it should, instead
-  of explaining structure it has not resolved yet as noise.
+- porofilm (default): a learned kernel scale s times a Matern 5/2 kernel with one length
+  scale per input (ARD) on the unit cube, a symmetric length-scale prior
+  log p(l) = -0.3 (l^2 + 1/l^2) and a gamma prior G(2, 1) on s, outputs standardized
+  (``learn_outputscale=False`` holds s at 1). A noisy objective (``noisy=True``: simulations
+  are stochastic) gets a learned Gaussian noise with the log-normal prior of Hvarfner et al.
+  (2024); a deterministic one a tiny fixed noise (``deterministic_noise``), so that the model
+  interpolates its data, as it should, instead of explaining structure it has not resolved
+  yet as noise.
 - seed recipe (``paper=True``): what bayes_opt did in the seed study, an isotropic Matern 5/2
   times a constant, outputs standardized, a fixed noise variance of 1e-6 (scikit-learn's
   ``alpha``), hyperparameters by maximum likelihood without priors.
@@ -34,7 +35,6 @@ from gpytorch.priors import LogNormalPrior
 
 from porofilm.optimize.kernels import Matern52Kernel
 from porofilm.optimize.likelihood import FitProblem, Hyperparameters, fit_map
-
 from porofilm.validation import check_int_range, check_positive
 
 DTYPE = torch.float64
@@ -51,6 +51,7 @@ class GPSettings:
     fit_restarts: maximum-likelihood fits from different starting points; the best is kept
         (a single fit beyond ``restart_limit`` observations, where the likelihood is sharp).
     min_noise: lower bound of the learned noise variance (standardized scale).
+    learn_outputscale: learn the kernel scale s (porofilm's recipe, with a gamma prior); else s = 1.
     fit_points: beyond this many observations the hyperparameters are fitted on a subset of
         this size (a random draw seeded with the fit's seed); the model then
         conditions on every observation. The likelihood of a few hundred points already
@@ -65,6 +66,7 @@ class GPSettings:
     min_noise: float = 1e-6
     restart_limit: int = 100
     fit_points: int = 250
+    learn_outputscale: bool = True
 
     def __post_init__(self) -> None:
         check_positive("GPSettings.fixed_noise", self.fixed_noise)
@@ -88,12 +90,15 @@ def build_gp(train_x: torch.Tensor, train_y: torch.Tensor, settings: GPSettings)
         likelihood = GaussianLikelihood(noise_constraint=GreaterThan(1e-12))
         likelihood.raw_noise.requires_grad_(False)
     else:
-        # Fitted with the symmetric length-scale prior (likelihood.FitProblem.lengthscale_penalty),
-        # started at its mode l = 1; the noise prior is that of Hvarfner et al. (2024), "Vanilla
+        # Fitted with the symmetric length-scale prior (likelihood.FitProblem.lengthscale_penalty)
+        # and the gamma prior on s, started at their modes l = 1 and s = 1; the noise prior is that of Hvarfner et al. (2024), "Vanilla
         # Bayesian optimization performs great in high dimensions": log noise ~ N(-4, 1).
-        covar = Matern52Kernel(
-            ard_num_dims=d,
-            lengthscale_constraint=GreaterThan(_LENGTHSCALE_FLOOR, transform=None, initial_value=1.0),
+        covar = ScaleKernel(
+            Matern52Kernel(
+                ard_num_dims=d,
+                lengthscale_constraint=GreaterThan(_LENGTHSCALE_FLOOR, transform=None, initial_value=1.0),
+            ),
+            outputscale_constraint=GreaterThan(_OUTPUTSCALE_BOUNDS[0], transform=None, initial_value=1.0),
         )
         if settings.noisy:
             noise_prior = LogNormalPrior(*_NOISE_PRIOR)
@@ -160,12 +165,19 @@ def log_marginal_likelihood(model: SingleTaskGP) -> float:
 
 _LENGTHSCALE_FLOOR = 2.5e-2
 _NOISE_PRIOR = (-4.0, 1.0)
+# Kernel scale s on the standardized scale: a gamma prior G(2, 1), log p(s) = log s - s (the
+# shape of Optuna GPSampler's default), mode s = 1 (the variance of standardized data), mean 2.
+# The likelihood alone often sends s (together with l) far above 1 on smooth data; the prior
+# holds it at a few units and away from 0.
+_OUTPUTSCALE_PRIOR = (2.0, 1.0)
+_OUTPUTSCALE_BOUNDS = (1e-3, 1e3)
 
 
-# a of the symmetric length-scale prior -a (l^2 + 1/l^2). Over 20 seeds x 40 evaluations of
-# bench_bo it beat the log-normal prior of Hvarfner et al. (2024) on Branin and Hartmann6 at
-# 20 and 40 evaluations and on Branin-MI and noisy Hartmann6 at 40 (docs/optimize.md).
-_LENGTHSCALE_PENALTY = 0.1
+# a of the symmetric length-scale prior -a (l^2 + 1/l^2). With s fixed at 1, a = 0.1 beat the
+# log-normal prior of Hvarfner et al. (2024) over 20 seeds x 40 evaluations of bench_bo. A
+# learned s trades against l (larger s, longer l), and with it a = 0.3 did better than 0.1,
+# 0.2 and 0.25 on Branin-MI at 20 evaluations (docs/optimize.md has all the variants).
+_LENGTHSCALE_PENALTY = 0.3
 
 
 def _fit_problem(model: SingleTaskGP, settings: GPSettings) -> FitProblem:
@@ -173,37 +185,32 @@ def _fit_problem(model: SingleTaskGP, settings: GPSettings) -> FitProblem:
     if settings.paper:
         return FitProblem(1, (1e-5, 1e5), True, (1e-5, 1e5), False, (1e-12, 1.0), None, None)
     return FitProblem(
-        d, (_LENGTHSCALE_FLOOR, 1e4), False, (1.0, 1.0), settings.noisy, (settings.min_noise, 10.0),
-        None, _NOISE_PRIOR, _LENGTHSCALE_PENALTY,
+        d, (_LENGTHSCALE_FLOOR, 1e4), settings.learn_outputscale, _OUTPUTSCALE_BOUNDS, settings.noisy,
+        (settings.min_noise, 10.0), None, _NOISE_PRIOR, _LENGTHSCALE_PENALTY,
+        outputscale_gamma=_OUTPUTSCALE_PRIOR,
     )
 
 
-def _kernel(model: SingleTaskGP, paper: bool):
-    return model.covar_module.base_kernel if paper else model.covar_module
-
-
-def _read(model: SingleTaskGP, paper: bool) -> Hyperparameters:
-    outputscale = float(model.covar_module.outputscale) if paper else 1.0
+def _read(model: SingleTaskGP) -> Hyperparameters:
     return Hyperparameters(
-        lengthscales=_kernel(model, paper).lengthscale.detach().reshape(-1).numpy().copy(),
-        outputscale=outputscale,
+        lengthscales=model.covar_module.base_kernel.lengthscale.detach().reshape(-1).numpy().copy(),
+        outputscale=float(model.covar_module.outputscale.detach()),
         mean=float(model.mean_module.constant.detach()),
         noise=float(model.likelihood.noise.detach()),
     )
 
 
-def _write(model: SingleTaskGP, paper: bool, values: Hyperparameters) -> None:
-    kernel = _kernel(model, paper)
+def _write(model: SingleTaskGP, values: Hyperparameters) -> None:
+    kernel = model.covar_module.base_kernel
     kernel.lengthscale = torch.as_tensor(values.lengthscales, dtype=DTYPE).reshape(kernel.lengthscale.shape)
-    if paper:
-        model.covar_module.outputscale = torch.tensor(values.outputscale, dtype=DTYPE)
+    model.covar_module.outputscale = torch.tensor(values.outputscale, dtype=DTYPE)
     model.mean_module.constant = torch.tensor(values.mean, dtype=DTYPE)
     model.likelihood.noise = torch.tensor(values.noise, dtype=DTYPE)
 
 
 def _random_start(model: SingleTaskGP, generator: torch.Generator, paper: bool, learn_noise: bool) -> Hyperparameters:
     """A random starting point for the hyperparameters (log-uniform length scales and noise)."""
-    start = _read(model, paper)
+    start = _read(model)
     log_ls = torch.empty(start.lengthscales.shape, dtype=DTYPE).uniform_(math.log(0.05), math.log(2.0), generator=generator)
     scale = 1.0
     if paper:
@@ -234,7 +241,7 @@ def fit_gp(
     x = model.train_inputs[0].detach()
     y = model.train_targets.detach()
     generator = torch.Generator().manual_seed(int(seed))
-    initial = _read(model, settings.paper)
+    initial = _read(model)
     best, best_loss = None, math.inf
     restarts = settings.fit_restarts if x.shape[-2] <= settings.restart_limit else 1
     for attempt in range(restarts):
@@ -245,7 +252,7 @@ def fit_gp(
             continue
         if math.isfinite(loss) and loss < best_loss:
             best, best_loss = fitted, loss
-    _write(model, settings.paper, best if best is not None else initial)
+    _write(model, best if best is not None else initial)
     return model.eval()
 
 

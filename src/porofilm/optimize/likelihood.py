@@ -6,7 +6,8 @@ and noise variance v, the log marginal likelihood is (Rasmussen & Williams 2006,
     log p(y) = -1/2 r^T (K + v I)^-1 r - sum_i log L_ii - n/2 log(2 pi),   r = y - c,
 
 with L the Cholesky factor of K + v I. A log-normal prior LN(mu, sigma) on a positive
-hyperparameter h adds log p(h) = -(log h - mu)^2 / (2 sigma^2) - log h (constants dropped).
+hyperparameter h adds log p(h) = -(log h - mu)^2 / (2 sigma^2) - log h, a gamma prior
+G(alpha, beta) adds log p(h) = (alpha - 1) log h - beta h (constants dropped).
 The symmetric length-scale prior adds log p(l) = -a (l^2 + 1/l^2) per length scale: flat near
 l = 1 (the unit cube's width) and steep towards both very short and very long scales, the
 shape of the default prior of Optuna's GPSampler (written there on 1/l^2).
@@ -48,6 +49,7 @@ class FitProblem:
     lengthscale_prior / noise_prior: (mu, sigma) of log-normal priors, or None (no prior).
     learn_outputscale / learn_noise: whether s and v are free (else held at the start value).
     lengthscale_penalty: a >= 0 of the symmetric length-scale prior (0: none).
+    outputscale_gamma / noise_gamma: (alpha, beta) of gamma priors on s and v, or None.
     """
 
     n_lengthscales: int
@@ -59,11 +61,17 @@ class FitProblem:
     lengthscale_prior: tuple[float, float] | None
     noise_prior: tuple[float, float] | None
     lengthscale_penalty: float = 0.0
+    outputscale_gamma: tuple[float, float] | None = None
+    noise_gamma: tuple[float, float] | None = None
 
 
 def _log_normal_log_density(h: torch.Tensor, mu: float, sigma: float) -> torch.Tensor:
     log_h = torch.log(h)
     return (-0.5 * ((log_h - mu) / sigma) ** 2 - log_h).sum()
+
+
+def _gamma_log_density(h: torch.Tensor, alpha: float, beta: float) -> torch.Tensor:
+    return ((alpha - 1.0) * torch.log(h) - beta * h).sum()
 
 
 def negative_log_posterior(
@@ -87,8 +95,13 @@ def negative_log_posterior(
         log_prior = log_prior + _log_normal_log_density(lengthscales, *problem.lengthscale_prior)
     if problem.lengthscale_penalty > 0.0:
         log_prior = log_prior - problem.lengthscale_penalty * (lengthscales.pow(2) + lengthscales.pow(-2)).sum()
-    if problem.noise_prior is not None and problem.learn_noise:
-        log_prior = log_prior + _log_normal_log_density(noise, *problem.noise_prior)
+    if problem.outputscale_gamma is not None and problem.learn_outputscale:
+        log_prior = log_prior + _gamma_log_density(outputscale, *problem.outputscale_gamma)
+    if problem.learn_noise:
+        if problem.noise_prior is not None:
+            log_prior = log_prior + _log_normal_log_density(noise, *problem.noise_prior)
+        if problem.noise_gamma is not None:
+            log_prior = log_prior + _gamma_log_density(noise, *problem.noise_gamma)
     return -(log_likelihood + log_prior)
 
 
@@ -100,18 +113,12 @@ def fit_map(
     x: (n, d) inputs; y: (n,) targets. Raises when the loss cannot be evaluated at the start.
     """
     k = problem.n_lengthscales
-    layout = [("log_l", k)]
-    if problem.learn_outputscale:
-        layout.append(("log_s", 1))
-    layout.append(("c", 1))
-    if problem.learn_noise:
-        layout.append(("log_v", 1))
 
     def log_bounds(bounds: tuple[float, float]) -> tuple[float, float]:
         return math.log(bounds[0]), math.log(bounds[1])
 
     z0, box = [], []
-    clip = lambda value, bounds: min(max(value, bounds[0]), bounds[1])  # noqa: E731
+    clip = lambda value, bounds: min(max(value, bounds[0]), bounds[1])
     z0 += [math.log(clip(float(v), problem.lengthscale_bounds)) for v in np.broadcast_to(start.lengthscales, (k,))]
     box += [log_bounds(problem.lengthscale_bounds)] * k
     if problem.learn_outputscale:
