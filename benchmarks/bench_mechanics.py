@@ -7,7 +7,7 @@ with NumPy and scipy's cKDTree, in the same process. It prints particle-steps pe
 per CPU second (the process's CPU time, which includes threads spinning while they wait) and
 with one thread, the ratio to the NumPy version, the CPU cost per particle relative to the
 smallest N (linearity) and the peak memory per particle. Each porofilm figure is the median
-of three consecutive trials (the machine is shared and noisy).
+of consecutive 20-step trials (5, or 3 at 10^6; the machine is shared and noisy).
 
     python benchmarks/bench_mechanics.py [N ...]
 """
@@ -159,10 +159,12 @@ def main(sizes: list[int]) -> None:
           f"{'numpy M p-s/s':>14} {'ratio':>7} {'CPU ns/particle':>16} {'vs smallest':>11} {'peak B/particle':>16}")
     base_cost = None
     for n in sizes:
-        steps = max(20, int(2e6 / n))
-        seconds, cpu_seconds, rebuild_rate = porofilm_step_seconds(*dense_packing(n), steps)
+        # the same 20-step trials at every N, so that every packing relaxes alike and the
+        # list is rebuilt at the same rate
+        trials = 5 if n <= 100_000 else 3
+        seconds, cpu_seconds, rebuild_rate = porofilm_step_seconds(*dense_packing(n), 20, trials)
         numba.set_num_threads(1)
-        single_seconds, _, _ = porofilm_step_seconds(*dense_packing(n), steps)
+        single_seconds, _, _ = porofilm_step_seconds(*dense_packing(n), 20, trials)
         numba.set_num_threads(threads)
         numpy_steps = 3 if n <= 100_000 else 1
         numpy_seconds = numpy_step_seconds(*dense_packing(n), numpy_steps)

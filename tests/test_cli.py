@@ -42,6 +42,14 @@ def test_bad_design_exits_2_with_the_allowed_range(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("threads", ["0", "100000"])
+def test_simulate_refuses_a_thread_count_beyond_the_cores(tmp_path, threads):
+    result = porofilm("simulate", "--threads", threads, "--steps", "10", "--out", str(tmp_path / "o"))
+    assert result.returncode == 2
+    assert "threads" in result.stderr and "1" in result.stderr
+    assert not (tmp_path / "o").exists()
+
+
 def test_simulate_writes_summary_and_resumes(tmp_path):
     scenario = tmp_path / "tiny.toml"
     scenario.write_text(
@@ -51,7 +59,7 @@ def test_simulate_writes_summary_and_resumes(tmp_path):
         '[nutrients]\nmode = "uniform"\n[output]\ncheckpoint_every = 100\n'
     )
     out = tmp_path / "run"
-    first = porofilm("simulate", "--scenario", str(scenario), "--out", str(out))
+    first = porofilm("simulate", "--scenario", str(scenario), "--out", str(out), "--threads", "1")
     assert first.returncode == 0, first.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps"] == 200 and summary["n_het"] + summary["n_eps"] >= 10

@@ -38,11 +38,18 @@ def simulate(
     inoculum: Annotated[Optional[int], typer.Option(help="number of initial cells")] = None,
     out: Annotated[Optional[Path], typer.Option(help="output directory")] = None,
     resume: Annotated[Optional[Path], typer.Option(help="continue the interrupted run in this directory")] = None,
+    threads: Annotated[
+        Optional[int], typer.Option(help="threads for the kernels (default: all cores; 1 per run when running several)")
+    ] = None,
 ) -> None:
     """Run one biofilm simulation and write its outputs."""
+    from porofilm.cpu import set_kernel_threads
     from porofilm.runs import prepare, with_overrides
     from porofilm.scenario import load_scenario
     from porofilm.sim.simulation import Simulation
+
+    if threads is not None:
+        set_kernel_threads(threads)
 
     if resume is not None:
         if not (resume / "checkpoint.h5").exists():

@@ -7,7 +7,7 @@ import sys
 import time
 
 import pytest
-from objectives import SlowBranin
+from objectives import NumbaThreads, SlowBranin
 from optuna.trial import TrialState
 
 from porofilm.optimize import optimize
@@ -73,3 +73,10 @@ def test_study_on_a_loopback_dask_cluster_equals_the_local_run(loopback_cluster)
     assert all(t.user_attrs["host"] == socket.gethostname() for t in on_dask.trials)
     for a, b in zip(on_dask.trials, local.trials, strict=True):
         assert (a.number, a.params, a.value, a.user_attrs["seed"]) == (b.number, b.params, b.value, b.user_attrs["seed"])
+    # each evaluation's numba kernels run on one thread unless asked otherwise
+    executor = DaskExecutor(client)
+    executor.submit(0, NumbaThreads(), {"n_unit": 1, "d_bar": 0.0}, 0)
+    outcomes = []
+    while not outcomes:
+        outcomes = executor.poll(timeout=30)
+    assert outcomes[0][1].value == 1.0

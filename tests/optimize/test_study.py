@@ -15,7 +15,8 @@ from typer.testing import CliRunner
 
 from porofilm.errors import InputError
 from porofilm.optimize import optimize
-from porofilm.optimize.executors import ProcessExecutor, available_cores
+from porofilm.cpu import available_cores
+from porofilm.optimize.executors import ProcessExecutor
 from porofilm.optimize.study import evaluation_seed
 from porofilm.optimize.test_functions import BRANIN_MI_MINIMUM, TestObjective, objective_space
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from multiprocessing.connection import wait as wait_connections
 
+from porofilm.cpu import available_cores
 from porofilm.evaluation import Objective, as_evaluation_result
 from porofilm.validation import check_int_range
 
@@ -62,6 +63,15 @@ def evaluate(objective: Objective, params: Mapping[str, int | float], seed: int)
     return Outcome(value, dict(result.info), None, wall, host, worker)
 
 
+def _evaluate_on_threads(threads: int, objective: Objective, params: Mapping[str, int | float], seed: int) -> Outcome:
+    """:func:`evaluate` with this thread's numba kernels on ``threads`` threads (at most the
+    cores; numba's thread count is per calling thread)."""
+    import numba
+
+    numba.set_num_threads(max(1, min(threads, available_cores(), numba.config.NUMBA_NUM_THREADS)))
+    return evaluate(objective, params, seed)
+
+
 class InlineExecutor:
     """Runs each evaluation in this process at submission; no time limit can be enforced."""
 
@@ -98,14 +108,6 @@ def _worker_loop(connection) -> None:
         connection.send((key, evaluate(objective, params, seed)))
 
 
-def available_cores() -> int:
-    """CPU cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # no affinity API on this platform
-        return os.cpu_count() or 1
-
-
 class ProcessExecutor:
     """A pool of ``workers`` local processes, each one evaluation at a time.
 
@@ -117,7 +119,7 @@ class ProcessExecutor:
     Each worker runs its numba kernels on ``threads_per_worker`` threads, by default the
     available cores divided among the workers (at least 1). Without this, every worker would
     start a thread per core: on a 2-core machine two simulations with two OpenMP threads each
-    ran 20-50x slower than one thread each, the threads spinning while they wait for a core.
+    ran 210x slower in mechanics than one thread each (:func:`porofilm.cpu.set_kernel_threads`).
     """
 
     enforces_timeout = True
@@ -200,13 +202,17 @@ class DaskExecutor:
     ``owns_client``). capacity: evaluations at once; by default the cluster's thread count.
     An evaluation past its time limit is cancelled; Dask cannot stop a task already running,
     so its worker thread stays busy until the objective returns.
+    kernel_threads: threads for each evaluation's numba kernels (default 1: a Dask worker
+    does not know how many other workers share its host, and runs that each take every core
+    oversubscribe it; see :class:`ProcessExecutor`).
     """
 
     enforces_timeout = True
 
-    def __init__(self, client, capacity: int | None = None, owns_client: bool = False):
+    def __init__(self, client, capacity: int | None = None, owns_client: bool = False, kernel_threads: int = 1):
         self.client = client
         self._owns = owns_client
+        self.kernel_threads = check_int_range("kernel_threads", kernel_threads, 1, 4096)
         if capacity is None:
             capacity = max(1, sum(client.nthreads().values()))
         self.capacity = check_int_range("workers", capacity, 1, 1 << 20)
@@ -219,7 +225,9 @@ class DaskExecutor:
         return cls(Client(address), capacity, owns_client=True)
 
     def submit(self, key: int, objective: Objective, params: Mapping[str, int | float], seed: int) -> None:
-        self._futures[key] = self.client.submit(evaluate, objective, dict(params), int(seed), pure=False)
+        self._futures[key] = self.client.submit(
+            _evaluate_on_threads, self.kernel_threads, objective, dict(params), int(seed), pure=False
+        )
 
     def poll(self, timeout: float | None) -> list[tuple[int, Outcome]]:
         from distributed import wait

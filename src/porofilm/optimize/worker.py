@@ -6,10 +6,9 @@ from __future__ import annotations
 import sys
 from multiprocessing.connection import Connection
 
-import numba
-
+from porofilm.cpu import set_kernel_threads
 from porofilm.optimize.executors import _worker_loop
 
 if __name__ == "__main__":
-    numba.set_num_threads(min(int(sys.argv[2]), numba.config.NUMBA_NUM_THREADS))
+    set_kernel_threads(int(sys.argv[2]))
     _worker_loop(Connection(int(sys.argv[1])))
