@@ -15,8 +15,16 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
+def usable_threads() -> int:
+    """The most threads numba kernels can use here: the available cores, within numba's pool."""
+    import numba
+
+    return min(available_cores(), numba.config.NUMBA_NUM_THREADS)
+
+
 def set_kernel_threads(threads: int) -> int:
-    """Run numba's parallel kernels on ``threads`` threads (1..available cores); returns it.
+    """Run numba's parallel kernels on ``threads`` threads (1..:func:`usable_threads`) in the
+    calling thread; returns it.
 
     Several simulations at once should share the cores rather than each take them all: with
     OpenMP threads, two 2-thread runs on a 2-core machine took 210x longer in mechanics than
@@ -26,6 +34,6 @@ def set_kernel_threads(threads: int) -> int:
     """
     import numba
 
-    threads = check_int_range("threads", threads, 1, min(available_cores(), numba.config.NUMBA_NUM_THREADS))
+    threads = check_int_range("threads", threads, 1, usable_threads())
     numba.set_num_threads(threads)
     return threads

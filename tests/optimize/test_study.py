@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from porofilm.errors import InputError
 from porofilm.optimize import optimize
-from porofilm.cpu import available_cores
+from porofilm.cpu import usable_threads
 from porofilm.optimize.executors import ProcessExecutor
 from porofilm.optimize.study import evaluation_seed
 from porofilm.optimize.test_functions import BRANIN_MI_MINIMUM, TestObjective, objective_space
@@ -182,7 +182,7 @@ def test_resuming_with_another_acquisition_is_refused(tmp_path):
 
 def test_local_workers_share_the_cores_among_their_numba_threads():
     executor = ProcessExecutor(2)
-    assert executor.threads_per_worker == max(1, available_cores() // 2)
+    assert executor.threads_per_worker == max(1, usable_threads() // 2)
     try:
         for key in range(2):
             executor.submit(key, NumbaThreads(), {"n_unit": 1, "d_bar": 0.0}, key)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from multiprocessing.connection import wait as wait_connections
 
-from porofilm.cpu import available_cores
+from porofilm.cpu import set_kernel_threads, usable_threads
 from porofilm.evaluation import Objective, as_evaluation_result
 from porofilm.validation import check_int_range
 
@@ -64,11 +64,9 @@ def evaluate(objective: Objective, params: Mapping[str, int | float], seed: int)
 
 
 def _evaluate_on_threads(threads: int, objective: Objective, params: Mapping[str, int | float], seed: int) -> Outcome:
-    """:func:`evaluate` with this thread's numba kernels on ``threads`` threads (at most the
-    cores; numba's thread count is per calling thread)."""
-    import numba
-
-    numba.set_num_threads(max(1, min(threads, available_cores(), numba.config.NUMBA_NUM_THREADS)))
+    """:func:`evaluate` with this thread's numba kernels on ``threads`` threads (at most
+    :func:`porofilm.cpu.usable_threads`)."""
+    set_kernel_threads(min(threads, usable_threads()))
     return evaluate(objective, params, seed)
 
 
@@ -127,8 +125,8 @@ class ProcessExecutor:
     def __init__(self, workers: int = 1, threads_per_worker: int | None = None):
         self.capacity = check_int_range("workers", workers, 1, 4096)
         if threads_per_worker is None:
-            threads_per_worker = max(1, available_cores() // self.capacity)
-        self.threads_per_worker = check_int_range("threads_per_worker", threads_per_worker, 1, available_cores())
+            threads_per_worker = max(1, usable_threads() // self.capacity)
+        self.threads_per_worker = check_int_range("threads_per_worker", threads_per_worker, 1, usable_threads())
         self._idle: list[tuple[subprocess.Popen, Connection]] = []
         self._busy: dict[int, tuple[subprocess.Popen, Connection]] = {}
 
