@@ -9,7 +9,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from porofilm.errors import InputError, SimulationError
+from porofilm.errors import ClusterStartError, InputError, SimulationError
 
 app = typer.Typer(
     help="porofilm: design porous scaffolds that steer biofilm growth.",
@@ -142,7 +142,8 @@ _register_commands()
 
 
 def main() -> None:
-    """Entry point: bad input exits with code 2, a run that blew up with code 1."""
+    """Entry point: bad input exits with code 2, a run that blew up or a cluster that never
+    started with code 1."""
     try:
         app()
     except InputError as error:
@@ -150,6 +151,9 @@ def main() -> None:
         sys.exit(2)
     except SimulationError as error:
         typer.echo(f"simulation stopped: {error}", err=True)
+        sys.exit(1)
+    except ClusterStartError as error:
+        typer.echo(f"cluster did not start: {error}", err=True)
         sys.exit(1)
 
 

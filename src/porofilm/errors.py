@@ -20,3 +20,7 @@ class InputError(ValueError):
 
 class SimulationError(RuntimeError):
     """A simulation became unphysical (NaN, a particle through a wall) and was stopped."""
+
+
+class ClusterStartError(RuntimeError):
+    """A batch cluster gave no worker within its start time limit; the study was not begun."""

@@ -18,7 +18,7 @@ import pytest
 from optimize_app import optimize_app
 from typer.testing import CliRunner
 
-from porofilm.errors import InputError
+from porofilm.errors import ClusterStartError, InputError
 from porofilm.optimize.command import jobqueue_cluster
 from porofilm.optimize.test_functions import TestObjective
 
@@ -91,6 +91,7 @@ def test_a_cluster_study_submits_jobs_runs_on_their_workers_and_cancels_them(tmp
         python = "{sys.executable}"
         scheduler_options = {{ host = "127.0.0.1" }}
         worker_extra_args = ["--no-dashboard"]
+        start_timeout_s = 120
         """))
     args = ["optimize", "--objective", "branin", "--budget", "6", "--n-init", "4", "--cluster", kind,
             "--cluster-config", str(config), "--out", str(tmp_path / "study"), "--quiet"]
@@ -128,11 +129,32 @@ def test_a_cluster_study_submits_jobs_runs_on_their_workers_and_cancels_them(tmp
     assert not any(_alive(pid) for pid in pids)
 
 
+def test_a_cluster_whose_jobs_never_start_stops_after_its_start_timeout(tmp_path, monkeypatch):
+    spool = _stand_in_batch_system(tmp_path, "slurm")
+    (tmp_path / "bin" / "sbatch").write_text("#!/usr/bin/env bash\necho 'sbatch: error: invalid account' >&2\nexit 1\n")
+    monkeypatch.setenv("PATH", f"{tmp_path / 'bin'}{os.pathsep}{os.environ['PATH']}")
+    config = tmp_path / "cluster.toml"
+    config.write_text('[cluster]\nstart_timeout_s = 3\nscheduler_options = { host = "127.0.0.1" }\n')
+    args = ["optimize", "--objective", "branin", "--budget", "6", "--cluster", "slurm",
+            "--cluster-config", str(config), "--out", str(tmp_path / "study"), "--quiet"]
+    start = time.monotonic()
+    result = CliRunner().invoke(optimize_app(), args)
+    assert isinstance(result.exception, ClusterStartError), result.output
+    assert "cluster.start_timeout_s = 3 s" in str(result.exception)
+    assert time.monotonic() - start < 60
+    assert not list(spool.glob("job-*.sh"))  # nothing was submitted
+    assert not (tmp_path / "study" / "branin-logei-seed0.db").exists()  # and no study begun
+
+
 def test_cluster_options_are_validated(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[cluster]\njobs = 0\n")
     with pytest.raises(InputError, match="cluster.jobs"):
         jobqueue_cluster("slurm", bad)
+    slow = tmp_path / "slow.toml"
+    slow.write_text("[cluster]\nstart_timeout_s = 0\n")
+    with pytest.raises(InputError, match="cluster.start_timeout_s"):
+        jobqueue_cluster("slurm", slow)
     broken = tmp_path / "broken.toml"
     broken.write_text("[cluster\n")
     with pytest.raises(InputError, match="cluster_config"):

@@ -9,8 +9,8 @@ from typing import Annotated
 
 import typer
 
-from porofilm.errors import InputError
-from porofilm.validation import check_choice, check_int_range
+from porofilm.errors import ClusterStartError, InputError
+from porofilm.validation import check_choice, check_int_range, check_range
 
 FAMILIES = ("membrane", "lattice", "spheres")
 CLUSTERS = ("slurm", "pbs")
@@ -21,7 +21,9 @@ def jobqueue_cluster(kind: str, config_path: pathlib.Path | None):
 
     The table's keys are passed to SLURMCluster or PBSCluster (cores, memory, walltime,
     queue, account, job_extra_directives, ...); ``jobs`` (default 1) is how many batch jobs
-    to request. Returns (cluster, jobs, worker processes per job).
+    to request; ``start_timeout_s`` (default: none, wait as long as the queue holds the jobs)
+    how long to wait for the first worker. Returns (cluster, jobs, worker processes per job,
+    start timeout in s or None).
     """
     check_choice("cluster", kind, CLUSTERS)
     options: dict = {}
@@ -31,6 +33,9 @@ def jobqueue_cluster(kind: str, config_path: pathlib.Path | None):
         except (OSError, tomllib.TOMLDecodeError) as exc:
             raise InputError("cluster_config", str(config_path), f"must be a readable TOML file ({exc})") from exc
     jobs = check_int_range("cluster.jobs", options.pop("jobs", 1), 1, 100_000)
+    start_timeout = options.pop("start_timeout_s", None)
+    if start_timeout is not None:
+        start_timeout = check_range("cluster.start_timeout_s", start_timeout, 1.0, 1e7, "s")
     options.setdefault("cores", 1)
     options.setdefault("memory", "4GB")
     import dask_jobqueue
@@ -41,7 +46,25 @@ def jobqueue_cluster(kind: str, config_path: pathlib.Path | None):
     missing = [c for c in (cls.job_cls.submit_command, cls.job_cls.cancel_command) if shutil.which(c) is None]
     if missing:
         raise InputError("cluster", kind, f"needs {' and '.join(missing)} on PATH (run it on the cluster's login node)")
-    return cls(**options), jobs, int(options.get("processes", 1))
+    return cls(**options), jobs, int(options.get("processes", 1)), start_timeout
+
+
+def _wait_for_a_worker(client, cluster, timeout_s: float) -> None:
+    """Return once a worker has joined; else close the cluster (cancelling its jobs) and raise
+    ClusterStartError: a job that cannot be submitted or never starts would otherwise leave
+    the study waiting for ever, since dask-jobqueue only logs a failed submission."""
+    try:
+        client.wait_for_workers(1, timeout=timeout_s)
+    except TimeoutError:
+        client.close()
+        try:
+            cluster.close()
+        except AssertionError:  # distributed asserts against jobs whose submission failed
+            pass
+        raise ClusterStartError(
+            f"no Dask worker joined within cluster.start_timeout_s = {timeout_s:g} s: check that the "
+            "batch jobs were submitted and started (the scheduler's queue, the job logs)"
+        ) from None
 
 
 def optimize_command(
@@ -112,9 +135,12 @@ def optimize_command(
     elif cluster is not None:
         from distributed import Client
 
-        jq_cluster, jobs, per_job = jobqueue_cluster(cluster, cluster_config)
+        jq_cluster, jobs, per_job, start_timeout = jobqueue_cluster(cluster, cluster_config)
         jq_cluster.scale(jobs=jobs)
-        executor = DaskExecutor(Client(jq_cluster), capacity=workers or jobs * per_job, owns_client=True)
+        client = Client(jq_cluster)
+        if start_timeout is not None:
+            _wait_for_a_worker(client, jq_cluster, start_timeout)
+        executor = DaskExecutor(client, capacity=workers or jobs * per_job, owns_client=True)
     elif workers is not None and workers > 1 or family is not None or timeout is not None:
         executor = ProcessExecutor(workers or 1)
 
