@@ -115,6 +115,27 @@ def test_wall_tangential_spring_is_capped_by_coulomb_friction():
     assert forces[0, 0] == pytest.approx(-1.5 * normal, rel=1e-12)
 
 
+def _sorted_neighbour_list(positions, radius, box, periodic, reach):
+    """Positions and radii sorted by cell, with their neighbour list (offsets, indices)."""
+    n = positions.shape[0]
+    n_cells, sizes = neighbors.cell_grid(box, 2 * radius.max() + reach)
+    keys = neighbors.cell_keys(positions, n, sizes, n_cells)
+    order = np.argsort(keys, kind="stable")
+    positions, radius, keys = positions[order], radius[order], keys[order]
+    starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
+    offsets, indices = neighbors.build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach)
+    return positions, radius, offsets, indices
+
+
+def _pair_deltas(positions, box, periodic):
+    """x_i - x_j for every pair, (n, n, 3), as the minimum image on the periodic axes."""
+    delta = positions[:, None, :] - positions[None, :, :]
+    for axis in (0, 1):
+        if periodic[axis]:
+            delta[..., axis] -= box[axis] * np.round(delta[..., axis] / box[axis])
+    return delta
+
+
 @pytest.mark.parametrize(
     "box, periodic",
     [
@@ -130,17 +151,8 @@ def test_neighbour_list_finds_exactly_the_pairs_in_range(box, periodic, rng=np.r
     radius = rng.uniform(0.3e-6, 0.7e-6, n)
     periodic = np.array(periodic)
     reach = 0.6e-6
-    n_cells, sizes = neighbors.cell_grid(box, 2 * radius.max() + reach)
-    keys = neighbors.cell_keys(positions, n, sizes, n_cells)
-    order = np.argsort(keys, kind="stable")
-    positions, radius, keys = positions[order], radius[order], keys[order]
-    starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
-    offsets, indices = neighbors.build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach)
-    delta = positions[:, None, :] - positions[None, :, :]
-    for axis in (0, 1):
-        if periodic[axis]:
-            delta[..., axis] -= box[axis] * np.round(delta[..., axis] / box[axis])
-    distance = np.linalg.norm(delta, axis=-1)
+    positions, radius, offsets, indices = _sorted_neighbour_list(positions, radius, box, periodic, reach)
+    distance = np.linalg.norm(_pair_deltas(positions, box, periodic), axis=-1)
     expected = np.triu(distance < radius[:, None] + radius[None, :] + reach, k=1)
     found = np.zeros((n, n), dtype=bool)
     for i in range(n):
@@ -156,12 +168,7 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads,
     periodic = np.array([True, True, False])
     positions = rng.uniform(0, 1, (n, 3)) * box
     radius = rng.uniform(0.4e-6, 0.68e-6, n)
-    n_cells, sizes = neighbors.cell_grid(box, 2 * radius.max() + 0.7e-6)
-    keys = neighbors.cell_keys(positions, n, sizes, n_cells)
-    order = np.argsort(keys, kind="stable")
-    positions, radius, keys = positions[order], radius[order], keys[order]
-    starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
-    offsets, indices = neighbors.build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, 0.7e-6)
+    positions, radius, offsets, indices = _sorted_neighbour_list(positions, radius, box, periodic, 0.7e-6)
     velocities = rng.normal(0, 1e-9, (n, 3))
     mass = 150.0 * 4 / 3 * np.pi * radius**3
     outer = 1.15 * radius
@@ -173,8 +180,7 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads,
                        p.neighbour_skin_m, 0.0, 0.0, 0.0, p.wall_friction, 10.0, True, 0.0, 0.0,
                        np.zeros((n, 2, 3)), forces, np.full((threads - 1, n, 3), np.nan))
     # every pair within reach, directly (SPEC section 5)
-    delta = positions[:, None, :] - positions[None, :, :]
-    delta[..., :2] -= box[:2] * np.round(delta[..., :2] / box[:2])
+    delta = _pair_deltas(positions, box, periodic)
     d = np.linalg.norm(delta, axis=-1)
     np.fill_diagonal(d, np.inf)
     unit = delta / d[..., None]
