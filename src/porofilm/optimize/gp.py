@@ -77,6 +77,13 @@ class GPSettings:
         check_int_range("GPSettings.fit_points", self.fit_points, 10, 1 << 30)
 
 
+def _fixed_noise_likelihood() -> GaussianLikelihood:
+    """A Gaussian likelihood whose noise is set, not fitted."""
+    likelihood = GaussianLikelihood(noise_constraint=GreaterThan(1e-12))
+    likelihood.raw_noise.requires_grad_(False)
+    return likelihood
+
+
 def build_gp(train_x: torch.Tensor, train_y: torch.Tensor, settings: GPSettings) -> SingleTaskGP:
     """An unfitted SingleTaskGP for ``train_x`` (n, d) and ``train_y`` (n, 1)."""
     train_x = train_x.to(DTYPE)
@@ -87,12 +94,12 @@ def build_gp(train_x: torch.Tensor, train_y: torch.Tensor, settings: GPSettings)
             Matern52Kernel(lengthscale_constraint=Interval(1e-5, 1e5)),
             outputscale_constraint=Interval(1e-5, 1e5),
         )
-        likelihood = GaussianLikelihood(noise_constraint=GreaterThan(1e-12))
-        likelihood.raw_noise.requires_grad_(False)
+        likelihood = _fixed_noise_likelihood()
     else:
         # Fitted with the symmetric length-scale prior (likelihood.FitProblem.lengthscale_penalty)
-        # and the gamma prior on s, started at their modes l = 1 and s = 1; the noise prior is that of Hvarfner et al. (2024), "Vanilla
-        # Bayesian optimization performs great in high dimensions": log noise ~ N(-4, 1).
+        # and the gamma prior on s, started at their modes l = 1 and s = 1; the noise prior is
+        # that of Hvarfner et al. (2024), "Vanilla Bayesian optimization performs great in high
+        # dimensions": log noise ~ N(-4, 1).
         covar = ScaleKernel(
             Matern52Kernel(
                 ard_num_dims=d,
@@ -107,8 +114,7 @@ def build_gp(train_x: torch.Tensor, train_y: torch.Tensor, settings: GPSettings)
                 noise_constraint=GreaterThan(settings.min_noise, transform=None, initial_value=noise_prior.mode),
             )
         else:
-            likelihood = GaussianLikelihood(noise_constraint=GreaterThan(1e-12))
-            likelihood.raw_noise.requires_grad_(False)
+            likelihood = _fixed_noise_likelihood()
     model = SingleTaskGP(
         train_x,
         train_y,
@@ -140,7 +146,7 @@ def gp_with_hyperparameters(
     model = SingleTaskGP(
         train_x.to(DTYPE),
         train_y.to(DTYPE),
-        likelihood=GaussianLikelihood(noise_constraint=GreaterThan(1e-12)),
+        likelihood=_fixed_noise_likelihood(),
         covar_module=ScaleKernel(Matern52Kernel(ard_num_dims=d)),
         mean_module=ConstantMean(),
         outcome_transform=None,
