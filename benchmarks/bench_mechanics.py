@@ -64,18 +64,14 @@ def porofilm_step_seconds(
     mechanics.rebuild(state)
     mechanics.compute_forces(state, update_history=True)
     integration = scenario.integration
-    box, periodic = mechanics.box, mechanics.periodic
     walls, cpus, rates = [], [], []
     for _ in range(trials):
         builds_before = mechanics.builds
         cpu_start = time.process_time()
         wall_start = time.perf_counter()
         for _ in range(steps):
-            _, moved_sq = integrate.kick_drift(
-                state.positions, state.velocities, state.forces, state.mass, mechanics.reference, state.count,
-                5.0, integration.dt_s, integration.speed_limit_m_s, box, periodic,
-            )
-            if mechanics.needs_rebuild(state, moved_sq):
+            mechanics.kick_drift(state, 5.0, integration.dt_s, integration.speed_limit_m_s)
+            if mechanics.needs_rebuild(state):
                 mechanics.rebuild(state)
             mechanics.compute_forces(state, update_history=True)
             integrate.half_kick(state.velocities, state.forces, state.mass, state.count, 5.0, integration.speed_limit_m_s)

@@ -26,9 +26,9 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     fk.binding_masses(spec, mass, shell, 2, binding)
     # far from both walls and without drag: the pair alone
     fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, 2,
-                       np.array([50e-6] * 3), np.array([True, True, False]), p.contact_stiffness_n_m,
+                       np.array([50e-6] * 3), np.array([True, True, False]), 3e-6, p.contact_stiffness_n_m,
                        p.contact_damping_per_s, ke, adhesion_reach, p.wall_stiffness_n_m, p.wall_damping_per_s,
-                       p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, p.anchor_stiffness, 0.0,
+                       p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf, p.anchor_stiffness, 0.0,
                        np.zeros((2, 2, 3)), forces, np.zeros((1, 2, 3)))
     return forces
 
@@ -73,9 +73,9 @@ def _body_forces(positions, velocities, radius, outer, mass, binding, p, shear, 
     n = positions.shape[0]
     fk.particle_forces(positions, velocities, radius, outer, mass, binding, np.zeros(n + 1, dtype=np.int64),
                        np.zeros(0, dtype=np.uint32), n, np.array([50e-6] * 3), np.array([True, True, False]),
-                       p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
+                       3e-6, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
                        p.neighbour_skin_m, p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
-                       p.wall_friction, 10.0, update_history, p.anchor_stiffness, p.drag_kg_s, shear, forces,
+                       p.wall_friction, 10.0, update_history, np.inf, p.anchor_stiffness, p.drag_kg_s, shear, forces,
                        np.zeros((1, n, 3)))
 
 
@@ -116,15 +116,17 @@ def test_wall_tangential_spring_is_capped_by_coulomb_friction():
 
 
 def _sorted_neighbour_list(positions, radius, box, periodic, reach):
-    """Positions and radii sorted by cell, with their neighbour list (offsets, indices)."""
+    """Positions and radii sorted by cell, with their neighbour list (offsets, indices) and its
+    cell size (m)."""
     n = positions.shape[0]
-    n_cells, sizes = neighbors.cell_grid(box, 2 * radius.max() + reach)
+    cutoff = 2 * radius.max() + reach
+    n_cells, sizes = neighbors.cell_grid(box, cutoff)
     keys = neighbors.cell_keys(positions, n, sizes, n_cells)
     order = np.argsort(keys, kind="stable")
     positions, radius, keys = positions[order], radius[order], keys[order]
     starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
-    offsets, indices = neighbors.build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach)
-    return positions, radius, offsets, indices
+    offsets, indices = neighbors.build_neighbour_list(positions, radius, starts, n_cells, box, periodic, reach)
+    return positions, radius, offsets, indices, cutoff
 
 
 def _pair_deltas(positions, box, periodic):
@@ -151,7 +153,7 @@ def test_neighbour_list_finds_exactly_the_pairs_in_range(box, periodic, rng=np.r
     radius = rng.uniform(0.3e-6, 0.7e-6, n)
     periodic = np.array(periodic)
     reach = 0.6e-6
-    positions, radius, offsets, indices = _sorted_neighbour_list(positions, radius, box, periodic, reach)
+    positions, radius, offsets, indices, _ = _sorted_neighbour_list(positions, radius, box, periodic, reach)
     distance = np.linalg.norm(_pair_deltas(positions, box, periodic), axis=-1)
     expected = np.triu(distance < radius[:, None] + radius[None, :] + reach, k=1)
     found = np.zeros((n, n), dtype=bool)
@@ -168,7 +170,7 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads,
     periodic = np.array([True, True, False])
     positions = rng.uniform(0, 1, (n, 3)) * box
     radius = rng.uniform(0.4e-6, 0.68e-6, n)
-    positions, radius, offsets, indices = _sorted_neighbour_list(positions, radius, box, periodic, 0.7e-6)
+    positions, radius, offsets, indices, cutoff = _sorted_neighbour_list(positions, radius, box, periodic, 0.7e-6)
     velocities = rng.normal(0, 1e-9, (n, 3))
     mass = 150.0 * 4 / 3 * np.pi * radius**3
     outer = 1.15 * radius
@@ -176,8 +178,8 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads,
     p = MechanicsParams(drag_kg_s=0.0, anchor_stiffness=0.0, wall_stiffness_n_m=0.0, wall_damping_per_s=0.0)
     forces = np.full((n, 3), np.nan)  # overwritten, not accumulated
     fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n, box, periodic,
-                       p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
-                       p.neighbour_skin_m, 0.0, 0.0, 0.0, p.wall_friction, 10.0, True, 0.0, 0.0,
+                       cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
+                       p.neighbour_skin_m, 0.0, 0.0, 0.0, p.wall_friction, 10.0, True, np.inf, 0.0, 0.0,
                        np.zeros((n, 2, 3)), forces, np.full((threads - 1, n, 3), np.nan))
     # every pair within reach, directly (SPEC section 5)
     delta = _pair_deltas(positions, box, periodic)

@@ -5,6 +5,7 @@ import pytest
 
 from porofilm.errors import SimulationError
 from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, OutputParams, RegionsSpec, Scenario
+from porofilm.sim.mechanics import Mechanics
 from porofilm.sim.simulation import Simulation
 
 
@@ -43,6 +44,34 @@ def test_same_seed_same_run_and_different_seed_different_run(constant_field):
         runs.append(sim.state.to_arrays())
     assert all(np.array_equal(runs[0][k], runs[1][k]) for k in runs[0])
     assert not np.array_equal(runs[0]["positions"], runs[2]["positions"])
+
+
+def test_displacement_bounds_change_nothing(constant_field, monkeypatch):
+    """Skipping displacement measurements, and the wall history of particles far from a wall,
+    while the bounds allow it gives the run of measuring and reading everything every step."""
+    scenario = small_scenario(steps=1200, count=100)
+    sim = Simulation(scenario, nutrient_field=constant_field((4, 4, 4)))
+    sim.run()
+    bounded = sim.state.to_arrays(), sim.mechanics.builds
+    assert bounded[1] > 2 * 1200 // scenario.integration.biology_every  # the skin triggered builds
+    kick_drift, compute_forces = Mechanics.kick_drift, Mechanics.compute_forces
+
+    def measuring_kick_drift(self, *args):
+        self.travel_bound = np.inf
+        return kick_drift(self, *args)
+
+    def reading_compute_forces(self, *args, **kwargs):
+        self._travel_since_forces = np.inf
+        return compute_forces(self, *args, **kwargs)
+
+    monkeypatch.setattr(Mechanics, "kick_drift", measuring_kick_drift)
+    monkeypatch.setattr(Mechanics, "compute_forces", reading_compute_forces)
+    sim = Simulation(scenario, nutrient_field=constant_field((4, 4, 4)))
+    sim.run()
+    assert sim.mechanics.builds == bounded[1]
+    assert all(np.array_equal(bounded[0][k], v) for k, v in sim.state.to_arrays().items())
+    # the run ends with particles on a wall, so the history springs were in use
+    assert np.count_nonzero(bounded[0]["wall_shear"]) > 0
 
 
 def test_cells_pressed_against_walls_never_cross_them(constant_field):

@@ -7,6 +7,7 @@ import numpy as np
 
 from porofilm.scenario import Scenario
 from porofilm.sim.kernels import forces as force_kernels
+from porofilm.sim.kernels import integrate
 from porofilm.sim.kernels import neighbors
 from porofilm.sim.state import ParticleState
 
@@ -18,6 +19,11 @@ class Mechanics:
     rebuilt (and the particles re-sorted by cell) when asked, and whenever some particle moved
     more than half the Verlet skin since the last build. Rebuilds depend on positions only, so a
     resumed run rebuilds exactly where the uninterrupted one did.
+
+    Displacements are measured only once they could matter: the sum over steps of the fastest
+    drift speed times dt bounds every particle's displacement since the build, and while that
+    bound (with this step at the speed limit) stays within half the skin, no particle can have
+    left it. The decisions are those of measuring at every step.
     """
 
     def __init__(self, scenario: Scenario, scaffold_kernel=None):
@@ -31,9 +37,13 @@ class Mechanics:
         self.indices = np.zeros(0, dtype=np.uint32)
         self.reference = np.zeros((0, 3))
         self.builds = 0
+        self.list_cutoff = np.inf
+        self.travel_bound = np.inf
+        self._moved_sq = np.inf
+        self._travel_since_forces = np.inf
         self.force_buffers = np.zeros((numba.get_num_threads() - 1, 0, 3))
         self.binding = np.zeros(0)
-        self._widest = 28
+        self.list_builder = neighbors.NeighbourListBuilder()
 
     def interaction_reach(self, state: ParticleState) -> float:
         """Beyond r_i + r_j, the largest centre distance at which a pair can interact (m)."""
@@ -52,7 +62,8 @@ class Mechanics:
         positions = state.positions if reference is None else reference
         reach = self.interaction_reach(state) + self.scenario.mechanics.verlet_skin_m
         largest = float(state.live("radius").max(initial=0.0))
-        n_cells, sizes = neighbors.cell_grid(self.box, 2.0 * largest + reach)
+        self.list_cutoff = 2.0 * largest + reach
+        n_cells, sizes = neighbors.cell_grid(self.box, self.list_cutoff)
         keys = neighbors.cell_keys(positions, n, sizes, n_cells)
         order = np.argsort(keys, kind="stable")
         if not np.array_equal(order, np.arange(n)):
@@ -61,22 +72,41 @@ class Mechanics:
             state.reorder(order)
             keys = keys[order]
         starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
-        self.offsets, self.indices = neighbors.build_neighbour_list(
-            positions[:n], state.radius[:n], keys, starts, n_cells, self.box, self.periodic, reach,
-            width_hint=self._widest + 4,
+        self.offsets, self.indices = self.list_builder.build(
+            positions[:n], state.radius[:n], starts, n_cells, self.box, self.periodic, reach
         )
-        self._widest = int(np.diff(self.offsets).max(initial=0))
         self.reference = positions[:n].copy()
+        # a resumed run has moved since its reference, by an unknown amount
+        self.travel_bound = 0.0 if reference is None else np.inf
+        self._moved_sq = 0.0
+        # rebuilds follow the biology step, which moves and grows particles
+        self._travel_since_forces = np.inf
         self.builds += 1
 
-    def needs_rebuild(self, state: ParticleState, moved_sq: float) -> bool:
-        """Whether the list is stale: the count changed since the build, or ``moved_sq`` (m^2,
-        the largest squared displacement since the build, from ``integrate.kick_drift``)
-        exceeds (half the Verlet skin)^2."""
+    def kick_drift(self, state: ParticleState, half_dt: float, dt: float, speed_limit: float) -> int:
+        """The first half kick and the drift (``integrate.kick_drift``); returns the number of
+        bad particles (not finite, or through a wall)."""
+        half_skin = 0.5 * self.scenario.mechanics.verlet_skin_m
+        measure = self.travel_bound + speed_limit * dt > half_skin
+        bad, fastest_sq, moved_sq = integrate.kick_drift(
+            state.positions, state.velocities, state.forces, state.mass, self.reference, state.count,
+            half_dt, dt, speed_limit, self.box, self.periodic, measure,
+        )
+        # the margin covers the round-off of x += dt v
+        travel = (1.0 + 1e-9) * dt * float(np.sqrt(fastest_sq))
+        self.travel_bound += travel
+        self._travel_since_forces += travel
+        self._moved_sq = moved_sq if measure else 0.0
+        return int(bad)
+
+    def needs_rebuild(self, state: ParticleState) -> bool:
+        """Whether the list is stale: the count changed since the build, or after the last
+        :meth:`kick_drift` some particle is more than half the Verlet skin from where it was at
+        the build."""
         if self.reference.shape[0] != state.count:
             return True
         half_skin = 0.5 * self.scenario.mechanics.verlet_skin_m
-        return moved_sq > half_skin * half_skin
+        return self._moved_sq > half_skin * half_skin
 
     def compute_forces(self, state: ParticleState, update_history: bool) -> None:
         """Contact, adhesion, walls, anchoring, drag and scaffold contact into state.forces."""
@@ -88,12 +118,13 @@ class Mechanics:
         force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
         force_kernels.particle_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
-            self.binding, self.offsets, self.indices, n, self.box, self.periodic,
+            self.binding, self.offsets, self.indices, n, self.box, self.periodic, self.list_cutoff,
             params.contact_stiffness_n_m, params.contact_damping_per_s, params.adhesion_stiffness_per_s2,
             self.adhesion_reach, params.wall_stiffness_n_m, params.wall_damping_per_s,
             params.wall_tangential_stiffness_n_m, params.wall_friction, self.scenario.integration.dt_s,
-            update_history, params.anchor_stiffness, params.drag_kg_s, state.wall_shear, state.forces,
+            update_history, self._travel_since_forces, params.anchor_stiffness, params.drag_kg_s, state.wall_shear, state.forces,
             self.force_buffers,
         )
+        self._travel_since_forces = 0.0
         if self.scaffold_kernel is not None:
             self.scaffold_kernel(state)

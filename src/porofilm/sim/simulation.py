@@ -149,7 +149,6 @@ class Simulation:
         state = self.state
         mechanics = self.mechanics
         box = mechanics.box
-        periodic = mechanics.periodic
         started = time.perf_counter()
         if self.step == 0:
             self._setup_mechanics()
@@ -158,10 +157,7 @@ class Simulation:
         while self.step < target:
             s = self.step + 1
             tick = time.perf_counter()
-            bad, moved_sq = integrate.kick_drift(
-                state.positions, state.velocities, state.forces, state.mass, mechanics.reference, state.count,
-                half_dt, dt, limit, box, periodic,
-            )
+            bad = mechanics.kick_drift(state, half_dt, dt, limit)
             if bad:
                 self._fail(s)
             self.timings["mechanics"] += time.perf_counter() - tick
@@ -176,7 +172,7 @@ class Simulation:
                 self.timings["nutrients"] += solved
                 self.timings["biology"] += time.perf_counter() - tick - solved
             tick = time.perf_counter()
-            if biology_step or mechanics.needs_rebuild(state, moved_sq):
+            if biology_step or mechanics.needs_rebuild(state):
                 mechanics.rebuild(state)
             mechanics.compute_forces(state, update_history=True)
             integrate.half_kick(state.velocities, state.forces, state.mass, state.count, half_dt, limit)

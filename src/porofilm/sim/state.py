@@ -49,6 +49,7 @@ class ParticleState:
     count: int = 0
     next_ident: int = 0
     grown_times: int = field(default=0, repr=False)
+    _permute_scratch: dict = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def empty(cls, capacity: int) -> ParticleState:
@@ -118,8 +119,16 @@ class ParticleState:
         """Permute the live rows by ``order`` (shape (count,)), e.g. to sort by cell."""
         order = np.ascontiguousarray(order, dtype=np.int64)
         for name in _ARRAY_FIELDS:
-            live = getattr(self, name)[: self.count]
-            permute_rows(live.reshape(self.count, -1), order)
+            rows = getattr(self, name)[: self.count].reshape(self.count, -1)
+            permute_rows(rows, order, self._scratch_for(rows))
+
+    def _scratch_for(self, rows: np.ndarray) -> np.ndarray:
+        """A kept 1-D buffer of ``rows``' dtype with room for all of it (grows by doubling)."""
+        scratch = self._permute_scratch.get(rows.dtype)
+        if scratch is None or scratch.shape[0] < rows.size:
+            scratch = np.empty(max(rows.size, 2 * (0 if scratch is None else scratch.shape[0])), dtype=rows.dtype)
+            self._permute_scratch[rows.dtype] = scratch
+        return scratch
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Copies of the live rows, keyed by field name (for checkpoints and snapshots)."""

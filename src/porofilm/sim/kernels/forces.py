@@ -30,7 +30,7 @@ def binding_masses(species, mass, eps_mass, count, binding):
 @njit(cache=True, inline="always")
 def _wall_and_body_force(
     i, positions, velocities, radius, outer_radius, mass, binding, z_high, wall_stiffness, wall_damping,
-    wall_tangential_stiffness, wall_friction, dt, update_history, anchor_stiffness, drag, wall_shear,
+    wall_tangential_stiffness, wall_friction, dt, update_history, history_reach, anchor_stiffness, drag, wall_shear,
 ):
     """Force on particle i (N) from the walls at z = 0 and z = z_high, anchoring and drag.
 
@@ -39,6 +39,9 @@ def _wall_and_body_force(
     normal, and a tangential history spring F_t = -k_t s with s the accumulated tangential
     displacement ``wall_shear[i, wall]`` (m), capped at ``wall_friction`` x |F_n| (Coulomb);
     s resets when contact ends. ``wall_tangential_stiffness`` = 0 disables the spring.
+    ``history_reach`` (m): how far from a wall a particle can be that touched it at the previous
+    evaluation (the caller's bound on the displacement since, or infinity); the history of a
+    particle farther than r + history_reach is zero and is not read.
     Anchoring (NUFEB fix walladh): with binding mass e > 0 and distance d to the nearer wall
     with d^2 <= 2 R^2, F = k_anc e (R - d) along that wall's normal (R the outer radius).
     Drag (LAMMPS fix viscous): F = -drag v, drag in kg/s.
@@ -81,7 +84,9 @@ def _wall_and_body_force(
                 wall_shear[i, wall, 0] = sx
                 wall_shear[i, wall, 1] = sy
                 wall_shear[i, wall, 2] = 0.0
-        elif wall_shear[i, wall, 0] != 0.0 or wall_shear[i, wall, 1] != 0.0 or wall_shear[i, wall, 2] != 0.0:
+        elif d < r + history_reach and (
+            wall_shear[i, wall, 0] != 0.0 or wall_shear[i, wall, 1] != 0.0 or wall_shear[i, wall, 2] != 0.0
+        ):
             # contact ended: reset the history (written only then: most particles touch no wall)
             wall_shear[i, wall, 0] = 0.0
             wall_shear[i, wall, 1] = 0.0
@@ -101,17 +106,45 @@ def _wall_and_body_force(
     return fx, fy, fz
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, inline="always", fastmath={"contract"})
+def _pair_force(
+    dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass, binding,
+    contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+):
+    """Force on i from j (N), for x_i - x_j = (dx, dy, dz) m; see :func:`particle_forces`.
+
+    Both laws are scaled by 1 / d and brought over the one denominator (m_i + m_j) d^2, so that
+    a pair costs one square root and one division.
+    """
+    dsq = dx * dx + dy * dy + dz * dz
+    radsum = ri + radius[j]
+    outer_sum = outer_i + outer_radius[j]
+    d = math.sqrt(dsq)
+    # (v_i - v_j) . (x_i - x_j) = v_n d
+    approach = (vxi - velocities[j, 0]) * dx + (vyi - velocities[j, 1]) * dy + (vzi - velocities[j, 2]) * dz
+    mj = mass[j]
+    total = mi + mj
+    contact = contact_stiffness * (radsum - d) * d * total - mi * mj * contact_damping * approach
+    contact = contact if dsq < radsum * radsum else 0.0
+    reach = min(2.0 * outer_sum, radsum + adhesion_reach)
+    adhesive = (dsq > outer_sum * outer_sum) & (dsq < reach * reach)
+    adhesion = -(ei + binding[j]) * adhesion_stiffness * (d - outer_sum) * d * total
+    adhesion = adhesion if adhesive else 0.0
+    scale = (contact + adhesion) / (total * dsq)
+    return scale * dx, scale * dy, scale * dz
+
+
+@njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
 def particle_forces(
     positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
-    contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
-    wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history,
+    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+    wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
     anchor_stiffness, drag, wall_shear, forces, buffers,
 ):
     """All forces but the scaffold's, into ``forces`` (count, 3) N: pairs, walls, anchoring, drag.
 
     Pairs, from the half list ``offsets`` (count+1,) int64 / ``indices`` (n_pairs,) uint32 of
-    ``neighbors.build_neighbour_list``:
+    ``neighbors.NeighbourListBuilder``, built with cell size ``list_cutoff`` (m):
     Contact (LAMMPS gran/hooke, normal part): for overlap delta = r_i + r_j - d > 0,
     F_i = (k_n delta - m_eff gamma_n v_n) n_ij, m_eff = m_i m_j / (m_i + m_j),
     v_n = (v_i - v_j) . n_ij, n_ij the unit vector from j to i.
@@ -123,10 +156,12 @@ def particle_forces(
     Both laws are evaluated for every listed pair and the one that applies is selected without
     a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at most one
     does): listed pairs are a random mix of contact, adhesion and neither, and mispredicted
-    branches cost more than the arithmetic they would skip.
+    branches cost more than the arithmetic they would skip. A particle farther than
+    ``list_cutoff`` from both ends of a periodic axis skips the minimum image on it: any partner
+    it interacts with is then closer than half the box on that axis.
     Per particle, :func:`_wall_and_body_force` (walls at z = 0 and z = box[2], k_w N/m,
-    gamma_w 1/s, k_t N/m, friction coefficient, dt s for the shear history, anchoring k_anc
-    1/s^2, drag kg/s), evaluated in the same pass, while the particle's data are loaded.
+    gamma_w 1/s, k_t N/m, friction coefficient, dt s and reach m for the shear history, anchoring
+    k_anc 1/s^2, drag kg/s), evaluated in the same pass, while the particle's data are loaded.
     Each of T threads takes a contiguous block of rows and accumulates F_i and -F_i on j, the
     first into ``forces`` itself and thread t > 0 into ``buffers[t - 1]`` (T - 1, >= count, 3);
     the blocks are then summed in thread order, so the result depends only on the positions
@@ -147,7 +182,7 @@ def particle_forces(
         for i in range(t * block, min(count, (t + 1) * block)):
             fx, fy, fz = _wall_and_body_force(
                 i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
-                wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history,
+                wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
                 anchor_stiffness, drag, wall_shear,
             )
             xi = positions[i, 0]
@@ -160,36 +195,41 @@ def particle_forces(
             outer_i = outer_radius[i]
             mi = mass[i]
             ei = binding[i]
+            wrap_x = periodic_x and (xi < list_cutoff or xi > length_x - list_cutoff)
+            wrap_y = periodic_y and (yi < list_cutoff or yi > length_y - list_cutoff)
             # unsigned q and j: no negative-index wraparound code in the hottest loop (1.2x)
-            for q in range(np.uint64(offsets[i]), np.uint64(offsets[i + 1])):
-                j = indices[q]
-                dx = minimum_image(xi - positions[j, 0], length_x, periodic_x)
-                dy = minimum_image(yi - positions[j, 1], length_y, periodic_y)
-                dz = zi - positions[j, 2]
-                dsq = dx * dx + dy * dy + dz * dz
-                radsum = ri + radius[j]
-                outer_sum = outer_i + outer_radius[j]
-                d = math.sqrt(dsq)
-                rinv = 1.0 / d
-                vn = ((vxi - velocities[j, 0]) * dx + (vyi - velocities[j, 1]) * dy
-                      + (vzi - velocities[j, 2]) * dz) * rinv
-                mj = mass[j]
-                contact = contact_stiffness * (radsum - d) - mi * mj / (mi + mj) * contact_damping * vn
-                contact = contact if dsq < radsum * radsum else 0.0
-                reach = radsum + adhesion_reach
-                adhesive = (dsq > outer_sum * outer_sum) & (dsq < 4.0 * outer_sum * outer_sum) & (dsq < reach * reach)
-                adhesion = -(ei + binding[j]) * adhesion_stiffness * (d - outer_sum)
-                adhesion = adhesion if adhesive else 0.0
-                scale = (contact + adhesion) * rinv
-                gx = scale * dx
-                gy = scale * dy
-                gz = scale * dz
-                fx += gx
-                fy += gy
-                fz += gz
-                buffer[j, 0] -= gx
-                buffer[j, 1] -= gy
-                buffer[j, 2] -= gz
+            first = np.uint64(offsets[i])
+            stop = np.uint64(offsets[i + 1])
+            if wrap_x or wrap_y:
+                for q in range(first, stop):
+                    j = indices[q]
+                    gx, gy, gz = _pair_force(
+                        minimum_image(xi - positions[j, 0], length_x, wrap_x),
+                        minimum_image(yi - positions[j, 1], length_y, wrap_y),
+                        zi - positions[j, 2], vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius,
+                        outer_radius, mass, binding, contact_stiffness, contact_damping, adhesion_stiffness,
+                        adhesion_reach,
+                    )
+                    fx += gx
+                    fy += gy
+                    fz += gz
+                    buffer[j, 0] -= gx
+                    buffer[j, 1] -= gy
+                    buffer[j, 2] -= gz
+            else:
+                for q in range(first, stop):
+                    j = indices[q]
+                    gx, gy, gz = _pair_force(
+                        xi - positions[j, 0], yi - positions[j, 1], zi - positions[j, 2], vxi, vyi, vzi,
+                        ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass, binding,
+                        contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+                    )
+                    fx += gx
+                    fy += gy
+                    fz += gz
+                    buffer[j, 0] -= gx
+                    buffer[j, 1] -= gy
+                    buffer[j, 2] -= gz
             buffer[i, 0] += fx
             buffer[i, 1] += fy
             buffer[i, 2] += fz

@@ -9,6 +9,7 @@ the cells.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -86,91 +87,150 @@ def minimum_image(d, length, periodic):
     return d
 
 
+@njit(cache=True, inline="always")
+def _scan_range(first, stop, xi, yi, zi, ri, positions, radius, box, periodic_x, periodic_y, out, found, last):
+    """Append the j in first..stop-1 with |x_i - x_j| < ri + radius[j] to ``out`` from slot
+    ``found`` on (slots past ``last`` all land on ``last``); returns the new ``found``."""
+    for j in range(np.uint64(first), np.uint64(stop)):
+        dx = minimum_image(xi - positions[j, 0], box[0], periodic_x)
+        dy = minimum_image(yi - positions[j, 1], box[1], periodic_y)
+        dz = zi - positions[j, 2]
+        cut = ri + radius[j]
+        # store unconditionally and advance only on a hit: ~1 in 10 candidates is one, too
+        # irregular for the branch predictor
+        out[min(found, last)] = j
+        found += dx * dx + dy * dy + dz * dz < cut * cut
+    return found
+
+
 @njit(cache=True, parallel=True)
-def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, table):
+def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, out, capacity, fills):
     """For every particle i, the j > i within radius_i + radius_j + reach, column by column.
 
     Each (x, y) column's up to 9 neighbour columns are found once; for a particle in z cell c,
     the candidates of one neighbour column are its z cells c - Z_SLICES_PER_CELL ..
-    c + Z_SLICES_PER_CELL, one contiguous range of the sort.
+    c + Z_SLICES_PER_CELL, one contiguous range of the sort. Thread block t of T = len(fills)
+    takes the t-th run of columns and writes its rows in order to out[t capacity:(t+1) capacity]
+    (the last slot of each block is slack); ``fills[t]`` gets the number of hits it found,
+    more than capacity - 1 if its block overflowed. Columns away from a periodic edge skip the
+    minimum image: their candidates are at most two columns (<= L/2 once there are 4 columns)
+    away, or out of reach either way when there are 3.
     """
-    width = table.shape[1] - 1  # the last column takes the stores past a full row
     nx, ny, nz = n_cells[0], n_cells[1], n_cells[2]
     lo_x, hi_x = _stencil_offsets(nx, periodic[0])
     lo_y, hi_y = _stencil_offsets(ny, periodic[1])
-    for column in prange(nx * ny):
-        c0 = column // ny
-        c1 = column % ny
-        if starts[column * nz] == starts[(column + 1) * nz]:
-            continue
+    threads = fills.shape[0]
+    columns = nx * ny
+    for t in prange(threads):
+        first_slot = t * capacity
+        last_slot = first_slot + capacity - 1
+        fill = first_slot
         neighbour_bases = np.empty(9, dtype=np.int64)
-        n_neighbours = 0
-        for a in range(lo_x, hi_x + 1):
-            n0 = _neighbour_cell(c0 + a, nx, periodic[0])
-            if n0 < 0:
+        for column in range(t * columns // threads, (t + 1) * columns // threads):
+            c0 = column // ny
+            c1 = column % ny
+            if starts[column * nz] == starts[(column + 1) * nz]:
                 continue
-            for b in range(lo_y, hi_y + 1):
-                n1 = _neighbour_cell(c1 + b, ny, periodic[1])
-                if n1 >= 0:
-                    neighbour_bases[n_neighbours] = (n0 * ny + n1) * nz
-                    n_neighbours += 1
-        for c2 in range(nz):
-            cell = column * nz + c2
-            low = max(c2 - Z_SLICES_PER_CELL, 0)
-            high = min(c2 + Z_SLICES_PER_CELL, nz - 1) + 1
-            for i in range(starts[cell], starts[cell + 1]):
-                xi = positions[i, 0]
-                yi = positions[i, 1]
-                zi = positions[i, 2]
-                ri = radius[i] + reach
-                found = 0
-                for m in range(n_neighbours):
-                    base = neighbour_bases[m]
-                    first = max(starts[base + low], i + 1)
-                    for j in range(np.uint64(first), np.uint64(starts[base + high])):
-                        dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
-                        dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
-                        dz = zi - positions[j, 2]
-                        cut = ri + radius[j]
-                        # store unconditionally and advance only on a hit: ~1 in 10 candidates is
-                        # one, too irregular for the branch predictor
-                        table[i, min(found, width)] = j
-                        found += dx * dx + dy * dy + dz * dz < cut * cut
-                counts[i] = found
+            n_neighbours = 0
+            for a in range(lo_x, hi_x + 1):
+                n0 = _neighbour_cell(c0 + a, nx, periodic[0])
+                if n0 < 0:
+                    continue
+                for b in range(lo_y, hi_y + 1):
+                    n1 = _neighbour_cell(c1 + b, ny, periodic[1])
+                    if n1 >= 0:
+                        neighbour_bases[n_neighbours] = (n0 * ny + n1) * nz
+                        n_neighbours += 1
+            wrap_x = periodic[0] and (c0 == 0 or c0 == nx - 1)
+            wrap_y = periodic[1] and (c1 == 0 or c1 == ny - 1)
+            for c2 in range(nz):
+                cell = column * nz + c2
+                low = max(c2 - Z_SLICES_PER_CELL, 0)
+                high = min(c2 + Z_SLICES_PER_CELL, nz - 1) + 1
+                for i in range(starts[cell], starts[cell + 1]):
+                    xi = positions[i, 0]
+                    yi = positions[i, 1]
+                    zi = positions[i, 2]
+                    ri = radius[i] + reach
+                    found = fill
+                    for m in range(n_neighbours):
+                        base = neighbour_bases[m]
+                        first = max(starts[base + low], i + 1)
+                        stop = starts[base + high]
+                        if wrap_x or wrap_y:
+                            found = _scan_range(first, stop, xi, yi, zi, ri, positions, radius, box,
+                                                wrap_x, wrap_y, out, found, last_slot)
+                        else:
+                            found = _scan_range(first, stop, xi, yi, zi, ri, positions, radius, box,
+                                                False, False, out, found, last_slot)
+                    counts[i] = found - fill
+                    fill = found
+        fills[t] = fill - first_slot
 
 
-@njit(cache=True, parallel=True)
-def _compress(table, counts, offsets, indices):
-    for i in prange(counts.shape[0]):
-        base = offsets[i]
-        for q in range(counts[i]):
-            indices[base + q] = table[i, q]
+@njit(cache=True)
+def _close_gaps(out, capacity, fills):
+    """Move block t of ``out`` (see :func:`_scan_pairs`) to follow block t - 1; returns the total."""
+    end = fills[0]
+    for t in range(1, fills.shape[0]):
+        source = t * capacity
+        for k in range(fills[t]):
+            out[end + k] = out[source + k]
+        end += fills[t]
+    return end
 
 
-def build_neighbour_list(positions, radius, keys, starts, n_cells, box, periodic, reach, width_hint=32):
-    """Half neighbour list in CSR form: the neighbours j > i of i are indices[offsets[i]:offsets[i+1]].
+class NeighbourListBuilder:
+    """Builds half neighbour lists in CSR form into buffers it keeps from build to build.
 
-    positions (count, 3) m sorted by cell; radius (count,) m; keys (count,) sorted cell keys;
-    starts from :func:`cell_starts`; n_cells (3,) int64 from :func:`cell_grid` (or coarser);
-    box (3,) m; periodic (3,) bool.
-    Returns (offsets (count+1,) int64, indices (n_pairs,) uint32; unsigned, so that kernels index
-    with them without numba's negative-index wraparound). One pass over the cells fills a
-    table of ``width_hint`` columns (repeated wider if some particle has more neighbours). The
-    order of each row is fixed by the positions alone, so a rebuilt list sums forces in the same
-    order.
+    The neighbours j > i of i are ``indices[offsets[i]:offsets[i+1]]``. A list is written straight
+    into its final array, each thread block into its own stretch, and the stretches are then
+    closed up: no per-particle table, and at 10^6 particles no fresh 100 MB to page in per build.
+    The arrays returned by :meth:`build` are views of the buffers, valid until the next build.
     """
-    count = keys.shape[0]
-    counts = np.zeros(count, dtype=np.int64)
-    width = max(int(width_hint), 1)
-    while True:
-        table = np.empty((count, width + 1), dtype=np.uint32)
-        _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, table)
-        widest = int(counts.max(initial=0))
-        if widest <= width:
-            break
-        width = widest + 8
-    offsets = np.zeros(count + 1, dtype=np.int64)
-    np.cumsum(counts, out=offsets[1:])
-    indices = np.empty(offsets[-1], dtype=np.uint32)
-    _compress(table, counts, offsets, indices)
-    return offsets, indices
+
+    def __init__(self):
+        self._out = np.zeros(0, dtype=np.uint32)
+        self._counts = np.zeros(0, dtype=np.int64)
+        self._offsets = np.zeros(1, dtype=np.int64)
+        self._pairs_per_particle = 16.0
+
+    def build(self, positions, radius, starts, n_cells, box, periodic, reach):
+        """(offsets (count+1,) int64, indices (n_pairs,) uint32) for pairs within
+        r_i + r_j + reach (m).
+
+        positions (count, 3) m sorted by cell; radius (count,) m; starts from
+        :func:`cell_starts`; n_cells (3,) int64 from :func:`cell_grid` (or coarser); box (3,) m;
+        periodic (3,) bool. Indices are unsigned, so that kernels index with them without
+        numba's negative-index wraparound. The order of each row is fixed by the positions alone,
+        so a rebuilt list sums forces in the same order.
+        """
+        count = positions.shape[0]
+        if self._counts.shape[0] < count:
+            self._counts = np.zeros(2 * count, dtype=np.int64)
+            self._offsets = np.zeros(2 * count + 1, dtype=np.int64)
+        counts = self._counts[:count]
+        blocks = numba.get_num_threads()
+        fills = np.zeros(blocks, dtype=np.int64)
+        # a block's share of the pairs, with room for uneven blocks and one slack slot
+        capacity = int(1.25 * self._pairs_per_particle * count / blocks) + 64
+        while True:
+            if self._out.shape[0] < blocks * capacity:
+                self._out = np.empty(blocks * capacity, dtype=np.uint32)
+            _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, self._out, capacity, fills)
+            widest_block = int(fills.max())
+            if widest_block < capacity:
+                break
+            capacity = int(1.25 * widest_block) + 64
+        total = _close_gaps(self._out, capacity, fills)
+        self._pairs_per_particle = max(total / max(count, 1), 1.0)
+        offsets = self._offsets[: count + 1]
+        offsets[0] = 0
+        np.cumsum(counts, out=offsets[1:])
+        return offsets, self._out[:total]
+
+
+def build_neighbour_list(positions, radius, starts, n_cells, box, periodic, reach):
+    """:meth:`NeighbourListBuilder.build` once, into arrays of its own."""
+    offsets, indices = NeighbourListBuilder().build(positions, radius, starts, n_cells, box, periodic, reach)
+    return offsets.copy(), indices.copy()

@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit, prange
 
 
 @njit(cache=True, parallel=True)
-def permute_rows(values, order):
+def permute_rows(values, order, scratch):
     """values[i] = values[order[i]] for the rows of ``values`` (n, k), n = len(order), in place.
 
-    ``order`` (n,) int64 is a permutation of 0..n-1. Rows are gathered into a scratch copy and
-    written back, both passes threaded.
+    ``order`` (n,) int64 is a permutation of 0..n-1. Rows are gathered into ``scratch`` (>= n k
+    elements of the dtype of ``values``; a buffer kept between calls, so that large states do not
+    page in fresh memory at every re-sort) and written back, both passes threaded.
     """
     n = order.shape[0]
     k = values.shape[1]
-    scratch = np.empty((n, k), dtype=values.dtype)
+    scratch = scratch[: n * k].reshape((n, k))
     for i in prange(n):
         source = order[i]
         for c in range(k):
