@@ -165,7 +165,7 @@ def particle_forces(
     Each of T threads takes a contiguous block of rows and accumulates F_i and -F_i on j, the
     first into ``forces`` itself and thread t > 0 into ``buffers[t - 1]`` (T - 1, >= count, 3);
     the blocks are then summed in thread order, so the result depends only on the positions
-    and T.
+    and T; a block's rows before its first are neither cleared nor summed.
     """
     threads = buffers.shape[0] + 1
     block = (count + threads - 1) // threads
@@ -175,7 +175,8 @@ def particle_forces(
     periodic_y = periodic[1]
     for t in prange(threads):
         buffer = forces if t == 0 else buffers[t - 1]
-        for i in range(count):
+        # a block writes rows i >= its first row only (pairs j > i)
+        for i in range(t * block, count):
             buffer[i, 0] = 0.0
             buffer[i, 1] = 0.0
             buffer[i, 2] = 0.0
@@ -238,10 +239,10 @@ def particle_forces(
             fx = forces[i, 0]
             fy = forces[i, 1]
             fz = forces[i, 2]
-            for t in range(threads - 1):
-                fx += buffers[t, i, 0]
-                fy += buffers[t, i, 1]
-                fz += buffers[t, i, 2]
+            for t in range(1, min(threads, i // block + 1)):
+                fx += buffers[t - 1, i, 0]
+                fy += buffers[t - 1, i, 1]
+                fz += buffers[t - 1, i, 2]
             forces[i, 0] = fx
             forces[i, 1] = fy
             forces[i, 2] = fz
