@@ -23,7 +23,11 @@ class Mechanics:
     Displacements are measured only once they could matter: the sum over steps of the fastest
     drift speed times dt bounds every particle's displacement since the build, and while that
     bound (with this step at the speed limit) stays within half the skin, no particle can have
-    left it. The decisions are those of measuring at every step.
+    left it. The same bound over the steps since the last force evaluation tells the force pass
+    which particles may have just left a wall (the others' wall history is zero). Both assume
+    that between builds positions change only through :meth:`kick_drift`, as in the run loop,
+    where the biology step, which moves and grows particles, is always followed by a build.
+    The decisions are those of measuring and reading everything at every step (tested).
     """
 
     def __init__(self, scenario: Scenario, scaffold_kernel=None):
@@ -79,7 +83,6 @@ class Mechanics:
         # a resumed run has moved since its reference, by an unknown amount
         self.travel_bound = 0.0 if reference is None else np.inf
         self._moved_sq = 0.0
-        # rebuilds follow the biology step, which moves and grows particles
         self._travel_since_forces = np.inf
         self.builds += 1
 
@@ -122,8 +125,8 @@ class Mechanics:
             params.contact_stiffness_n_m, params.contact_damping_per_s, params.adhesion_stiffness_per_s2,
             self.adhesion_reach, params.wall_stiffness_n_m, params.wall_damping_per_s,
             params.wall_tangential_stiffness_n_m, params.wall_friction, self.scenario.integration.dt_s,
-            update_history, self._travel_since_forces, params.anchor_stiffness, params.drag_kg_s, state.wall_shear, state.forces,
-            self.force_buffers,
+            update_history, self._travel_since_forces, params.anchor_stiffness, params.drag_kg_s,
+            state.wall_shear, state.forces, self.force_buffers,
         )
         self._travel_since_forces = 0.0
         if self.scaffold_kernel is not None:
