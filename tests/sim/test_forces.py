@@ -163,6 +163,33 @@ def test_neighbour_list_finds_exactly_the_pairs_in_range(box, periodic, rng=np.r
     assert expected.sum() > n  # the test is not empty
 
 
+def test_neighbour_list_builder_grows_and_reuses_its_buffers(rng=np.random.default_rng(6)):
+    """A list denser than the first guess (16 pairs a particle) overflows the blocks and is
+    scanned again into larger ones; a sparser one after it fits in the buffers kept."""
+    box, periodic = np.array([10e-6] * 3), np.array([True, True, False])
+    n = 300
+    builder = neighbors.NeighbourListBuilder()
+    for reach in (3.5e-6, 0.4e-6):
+        positions = rng.uniform(0, 1, (n, 3)) * box
+        radius = rng.uniform(0.3e-6, 0.5e-6, n)
+        n_cells, sizes = neighbors.cell_grid(box, 2 * radius.max() + reach)
+        keys = neighbors.cell_keys(positions, n, sizes, n_cells)
+        order = np.argsort(keys, kind="stable")
+        positions, radius = positions[order], radius[order]
+        starts = neighbors.cell_starts(keys[order], int(np.prod(n_cells)))
+        offsets, indices = builder.build(positions, radius, starts, n_cells, box, periodic, reach)
+        distance = np.linalg.norm(_pair_deltas(positions, box, periodic), axis=-1)
+        expected = np.triu(distance < radius[:, None] + radius[None, :] + reach, k=1)
+        found = np.zeros((n, n), dtype=bool)
+        for i in range(n):
+            found[i, indices[offsets[i]:offsets[i + 1]]] = True
+        assert (found == expected).all()
+        if reach > 1e-6:
+            assert expected.sum() > 2 * 1.25 * 16 * n  # twice what the first blocks hold
+            buffer_size = builder._out.shape[0]
+    assert builder._out.shape[0] == buffer_size
+
+
 @pytest.mark.parametrize("threads", [1, 2, 3])
 def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads, rng=np.random.default_rng(9)):
     n, side = 300, 8e-6
