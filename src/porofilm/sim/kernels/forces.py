@@ -106,7 +106,7 @@ def _wall_and_body_force(
     return fx, fy, fz
 
 
-@njit(cache=True, inline="always", fastmath={"contract"})
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _pair_force(
     dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass, binding,
     contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
@@ -132,6 +132,32 @@ def _pair_force(
     adhesion = adhesion if adhesive else 0.0
     scale = (contact + adhesion) / (total * dsq)
     return scale * dx, scale * dy, scale * dz
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _row_forces(
+    fx, fy, fz, i, offsets, indices, xi, yi, zi, vxi, vyi, vzi, ri, outer_i, mi, ei, positions, velocities, radius,
+    outer_radius, mass, binding, length_x, length_y, wrap_x, wrap_y, contact_stiffness, contact_damping,
+    adhesion_stiffness, adhesion_reach, buffer,
+):
+    """(fx, fy, fz) N plus, in row order, the pair forces on i over its row of the list, adding
+    -F to ``buffer[j]``; the minimum image only on the axes flagged ``wrap_x`` / ``wrap_y``."""
+    # unsigned q and j: no negative-index wraparound code in the hottest loop (1.2x)
+    for q in range(np.uint64(offsets[i]), np.uint64(offsets[i + 1])):
+        j = indices[q]
+        gx, gy, gz = _pair_force(
+            minimum_image(xi - positions[j, 0], length_x, wrap_x),
+            minimum_image(yi - positions[j, 1], length_y, wrap_y),
+            zi - positions[j, 2], vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass,
+            binding, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+        )
+        fx += gx
+        fy += gy
+        fz += gz
+        buffer[j, 0] -= gx
+        buffer[j, 1] -= gy
+        buffer[j, 2] -= gz
+    return fx, fy, fz
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
@@ -198,39 +224,11 @@ def particle_forces(
             ei = binding[i]
             wrap_x = periodic_x and (xi < list_cutoff or xi > length_x - list_cutoff)
             wrap_y = periodic_y and (yi < list_cutoff or yi > length_y - list_cutoff)
-            # unsigned q and j: no negative-index wraparound code in the hottest loop (1.2x)
-            first = np.uint64(offsets[i])
-            stop = np.uint64(offsets[i + 1])
-            if wrap_x or wrap_y:
-                for q in range(first, stop):
-                    j = indices[q]
-                    gx, gy, gz = _pair_force(
-                        minimum_image(xi - positions[j, 0], length_x, wrap_x),
-                        minimum_image(yi - positions[j, 1], length_y, wrap_y),
-                        zi - positions[j, 2], vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius,
-                        outer_radius, mass, binding, contact_stiffness, contact_damping, adhesion_stiffness,
-                        adhesion_reach,
-                    )
-                    fx += gx
-                    fy += gy
-                    fz += gz
-                    buffer[j, 0] -= gx
-                    buffer[j, 1] -= gy
-                    buffer[j, 2] -= gz
-            else:
-                for q in range(first, stop):
-                    j = indices[q]
-                    gx, gy, gz = _pair_force(
-                        xi - positions[j, 0], yi - positions[j, 1], zi - positions[j, 2], vxi, vyi, vzi,
-                        ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass, binding,
-                        contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
-                    )
-                    fx += gx
-                    fy += gy
-                    fz += gz
-                    buffer[j, 0] -= gx
-                    buffer[j, 1] -= gy
-                    buffer[j, 2] -= gz
+            fx, fy, fz = _row_forces(
+                fx, fy, fz, i, offsets, indices, xi, yi, zi, vxi, vyi, vzi, ri, outer_i, mi, ei, positions,
+                velocities, radius, outer_radius, mass, binding, length_x, length_y, wrap_x, wrap_y,
+                contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach, buffer,
+            )
             buffer[i, 0] += fx
             buffer[i, 1] += fy
             buffer[i, 2] += fz
