@@ -99,7 +99,7 @@ class Mechanics:
         travel = (1.0 + 1e-9) * dt * float(np.sqrt(fastest_sq))
         self.travel_bound += travel
         self._travel_since_forces += travel
-        self._moved_sq = moved_sq if measure else 0.0
+        self._moved_sq = moved_sq  # -1 when not measured: the bound rules a rebuild out
         return int(bad)
 
     def needs_rebuild(self, state: ParticleState) -> bool:
