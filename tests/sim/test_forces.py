@@ -115,9 +115,9 @@ def test_wall_tangential_spring_is_capped_by_coulomb_friction():
     assert forces[0, 0] == pytest.approx(-1.5 * normal, rel=1e-12)
 
 
-def _sorted_neighbour_list(positions, radius, box, periodic, reach):
-    """Positions and radii sorted by cell, with their neighbour list (offsets, indices) and its
-    cell size (m)."""
+def _sorted_neighbour_list(positions, radius, box, periodic, reach, builder=None):
+    """Positions and radii sorted by cell, with their neighbour list (offsets, indices) from
+    ``builder`` (a one-off build without one) and its cell size (m)."""
     n = positions.shape[0]
     cutoff = 2 * radius.max() + reach
     n_cells, sizes = neighbors.cell_grid(box, cutoff)
@@ -125,8 +125,24 @@ def _sorted_neighbour_list(positions, radius, box, periodic, reach):
     order = np.argsort(keys, kind="stable")
     positions, radius, keys = positions[order], radius[order], keys[order]
     starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
-    offsets, indices = neighbors.build_neighbour_list(positions, radius, starts, n_cells, box, periodic, reach)
+    if builder is None:
+        offsets, indices = neighbors.build_neighbour_list(positions, radius, starts, n_cells, box, periodic, reach)
+    else:
+        offsets, indices = builder.build(positions, radius, starts, n_cells, box, periodic, reach)
     return positions, radius, offsets, indices, cutoff
+
+
+def _assert_lists_exactly_the_pairs_in_range(positions, radius, offsets, indices, box, periodic, reach):
+    """The list holds every pair i < j closer than r_i + r_j + reach and no other; returns how
+    many there are."""
+    n = positions.shape[0]
+    distance = np.linalg.norm(_pair_deltas(positions, box, periodic), axis=-1)
+    expected = np.triu(distance < radius[:, None] + radius[None, :] + reach, k=1)
+    found = np.zeros((n, n), dtype=bool)
+    for i in range(n):
+        found[i, indices[offsets[i]:offsets[i + 1]]] = True
+    assert (found == expected).all()
+    return int(expected.sum())
 
 
 def _pair_deltas(positions, box, periodic):
@@ -154,13 +170,8 @@ def test_neighbour_list_finds_exactly_the_pairs_in_range(box, periodic, rng=np.r
     periodic = np.array(periodic)
     reach = 0.6e-6
     positions, radius, offsets, indices, _ = _sorted_neighbour_list(positions, radius, box, periodic, reach)
-    distance = np.linalg.norm(_pair_deltas(positions, box, periodic), axis=-1)
-    expected = np.triu(distance < radius[:, None] + radius[None, :] + reach, k=1)
-    found = np.zeros((n, n), dtype=bool)
-    for i in range(n):
-        found[i, indices[offsets[i]:offsets[i + 1]]] = True
-    assert (found == expected).all()
-    assert expected.sum() > n  # the test is not empty
+    pairs = _assert_lists_exactly_the_pairs_in_range(positions, radius, offsets, indices, box, periodic, reach)
+    assert pairs > n  # the test is not empty
 
 
 def test_neighbour_list_builder_grows_and_reuses_its_buffers(rng=np.random.default_rng(6)):
@@ -172,20 +183,12 @@ def test_neighbour_list_builder_grows_and_reuses_its_buffers(rng=np.random.defau
     for reach in (3.5e-6, 0.4e-6):
         positions = rng.uniform(0, 1, (n, 3)) * box
         radius = rng.uniform(0.3e-6, 0.5e-6, n)
-        n_cells, sizes = neighbors.cell_grid(box, 2 * radius.max() + reach)
-        keys = neighbors.cell_keys(positions, n, sizes, n_cells)
-        order = np.argsort(keys, kind="stable")
-        positions, radius = positions[order], radius[order]
-        starts = neighbors.cell_starts(keys[order], int(np.prod(n_cells)))
-        offsets, indices = builder.build(positions, radius, starts, n_cells, box, periodic, reach)
-        distance = np.linalg.norm(_pair_deltas(positions, box, periodic), axis=-1)
-        expected = np.triu(distance < radius[:, None] + radius[None, :] + reach, k=1)
-        found = np.zeros((n, n), dtype=bool)
-        for i in range(n):
-            found[i, indices[offsets[i]:offsets[i + 1]]] = True
-        assert (found == expected).all()
+        positions, radius, offsets, indices, _ = _sorted_neighbour_list(
+            positions, radius, box, periodic, reach, builder
+        )
+        pairs = _assert_lists_exactly_the_pairs_in_range(positions, radius, offsets, indices, box, periodic, reach)
         if reach > 1e-6:
-            assert expected.sum() > 2 * 1.25 * 16 * n  # twice what the first blocks hold
+            assert pairs > 2 * 1.25 * 16 * n  # twice what the first blocks hold
             buffer_size = builder._out.shape[0]
     assert builder._out.shape[0] == buffer_size
 
