@@ -157,12 +157,8 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
                         base = neighbour_bases[m]
                         first = max(starts[base + low], i + 1)
                         stop = starts[base + high]
-                        if wrap_x or wrap_y:
-                            found = _scan_range(first, stop, xi, yi, zi, ri, positions, radius, box,
-                                                wrap_x, wrap_y, out, found, last_slot)
-                        else:
-                            found = _scan_range(first, stop, xi, yi, zi, ri, positions, radius, box,
-                                                False, False, out, found, last_slot)
+                        found = _scan_range(first, stop, xi, yi, zi, ri, positions, radius, box,
+                                            wrap_x, wrap_y, out, found, last_slot)
                     counts[i] = found - fill
                     fill = found
         fills[t] = fill - first_slot
