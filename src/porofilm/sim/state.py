@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from porofilm.sim.kernels.permute import permute_rows
+from porofilm.sim.kernels.permute import gather_particles
 
 HET = 0
 EPS = 1
@@ -49,7 +49,7 @@ class ParticleState:
     count: int = 0
     next_ident: int = 0
     grown_times: int = field(default=0, repr=False)
-    _permute_scratch: dict = field(default_factory=dict, repr=False, compare=False)
+    _spare: dict = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def empty(cls, capacity: int) -> ParticleState:
@@ -82,6 +82,7 @@ class ParticleState:
             grown = np.zeros((new_capacity,) + old.shape[1:], dtype=old.dtype)
             grown[: self.count] = old[: self.count]
             setattr(self, name, grown)
+        self._spare.clear()
         self.grown_times += 1
 
     def add(
@@ -116,19 +117,28 @@ class ParticleState:
         return getattr(self, name)[: self.count]
 
     def reorder(self, order: np.ndarray) -> None:
-        """Permute the live rows by ``order`` (shape (count,)), e.g. to sort by cell."""
-        order = np.ascontiguousarray(order, dtype=np.int64)
-        for name in _ARRAY_FIELDS:
-            rows = getattr(self, name)[: self.count].reshape(self.count, -1)
-            permute_rows(rows, order, self._scratch_for(rows))
+        """Permute the live rows by ``order`` (shape (count,)), e.g. to sort by cell.
 
-    def _scratch_for(self, rows: np.ndarray) -> np.ndarray:
-        """A kept 1-D buffer of ``rows``' dtype with room for all of it (grows by doubling)."""
-        scratch = self._permute_scratch.get(rows.dtype)
-        if scratch is None or scratch.shape[0] < rows.size:
-            scratch = np.empty(max(rows.size, 2 * (0 if scratch is None else scratch.shape[0])), dtype=rows.dtype)
-            self._permute_scratch[rows.dtype] = scratch
-        return scratch
+        All arrays are gathered in one pass into a spare set kept from call to call (so a large
+        state pages in no fresh memory at each re-sort), then copied back: the arrays stay the
+        same objects.
+        """
+        order = np.ascontiguousarray(order, dtype=np.int64)
+        if order.shape != (self.count,):
+            raise ValueError(f"order must have shape ({self.count},), got {order.shape}")
+        current = [getattr(self, name) for name in _ARRAY_FIELDS]
+        spare = [self._spare_like(name, array) for name, array in zip(_ARRAY_FIELDS, current)]
+        gather_particles(order, *current, *spare)
+        for name, array, replacement in zip(_ARRAY_FIELDS, current, spare):
+            array[: self.count] = replacement[: self.count]
+
+    def _spare_like(self, name: str, array: np.ndarray) -> np.ndarray:
+        """The kept spare array for field ``name``, of ``array``'s shape and dtype."""
+        spare = self._spare.get(name)
+        if spare is None or spare.shape != array.shape:
+            spare = np.zeros_like(array)
+            self._spare[name] = spare
+        return spare
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Copies of the live rows, keyed by field name (for checkpoints and snapshots)."""

@@ -114,7 +114,8 @@ def _pair_force(
     """Force on i from j (N), for x_i - x_j = (dx, dy, dz) m; see :func:`particle_forces`.
 
     Both laws are scaled by 1 / d and brought over the one denominator (m_i + m_j) d^2, so that
-    a pair costs one square root and one division.
+    a pair costs one square root and one division; they share the factor d (m_i + m_j), and the
+    law is selected by comparing d itself (no squared thresholds).
     """
     dsq = dx * dx + dy * dy + dz * dz
     radsum = ri + radius[j]
@@ -124,11 +125,11 @@ def _pair_force(
     approach = (vxi - velocities[j, 0]) * dx + (vyi - velocities[j, 1]) * dy + (vzi - velocities[j, 2]) * dz
     mj = mass[j]
     total = mi + mj
-    contact = contact_stiffness * (radsum - d) * d * total - mi * mj * contact_damping * approach
-    contact = contact if dsq < radsum * radsum else 0.0
-    reach = min(2.0 * outer_sum, radsum + adhesion_reach)
-    adhesive = (dsq > outer_sum * outer_sum) & (dsq < reach * reach)
-    adhesion = -(ei + binding[j]) * adhesion_stiffness * (d - outer_sum) * d * total
+    d_total = d * total
+    contact = contact_stiffness * (radsum - d) * d_total - mi * contact_damping * mj * approach
+    contact = contact if d < radsum else 0.0
+    adhesive = (d > outer_sum) & (d < min(2.0 * outer_sum, radsum + adhesion_reach))
+    adhesion = (ei + binding[j]) * adhesion_stiffness * (outer_sum - d) * d_total
     adhesion = adhesion if adhesive else 0.0
     scale = (contact + adhesion) / (total * dsq)
     return scale * dx, scale * dy, scale * dz
