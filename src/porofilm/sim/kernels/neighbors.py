@@ -9,15 +9,19 @@ the cells.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 from numba import njit, prange
 
 
-Z_SLICES_PER_CELL = 4
-"""Cells are a cutoff wide in x and y and a quarter of one high: a particle's pair candidates
-then span 2 + 1/4 cutoffs in z instead of 3 (25 % fewer), at no cost, since the z cells of a
-column are contiguous in the sort and are scanned as one range."""
+Z_SLICES_PER_CELL = 8
+"""Cells are a cutoff wide in x and y and an eighth of one high. The z cells of a column are
+contiguous in the sort, so a particle's candidates in a neighbour column are one range, the z
+cells that cover the z interval its reach leaves there: slices this thin leave little slack at
+the ends of the interval (a build at 10^5: 129 ns per particle, 136 with 4 slices, 146 with 2).
+"""
 
 
 def cell_grid(box: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
@@ -103,22 +107,45 @@ def _scan_range(first, stop, xi, yi, zi, ri, positions, radius, box, periodic_x,
     return found
 
 
+@njit(cache=True, inline="always")
+def _gap(offset, below, above):
+    """Distance (m) from a particle to the neighbour column at this offset along one axis, given
+    its distances to its own column's lower and upper edges; 0 for the own column, or where
+    offsets are not geometric (a periodic axis of fewer than 3 columns, offset code 2)."""
+    if offset == -1:
+        return below
+    if offset == 1:
+        return above
+    return 0.0
+
+
 @njit(cache=True, parallel=True)
 def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, out, capacity, fills):
     """For every particle i, the j > i within radius_i + radius_j + reach, column by column.
 
-    Each (x, y) column's up to 9 neighbour columns are found once; for a particle in z cell c,
-    the candidates of one neighbour column are its z cells c - Z_SLICES_PER_CELL ..
-    c + Z_SLICES_PER_CELL, one contiguous range of the sort. Thread block t of T = len(fills)
-    takes the t-th run of columns and writes its rows in order to out[t capacity:(t+1) capacity]
-    (the last slot of each block is slack); ``fills[t]`` gets the number of hits it found,
-    more than capacity - 1 if its block overflowed. Columns away from a periodic edge skip the
-    minimum image: their candidates are at most two columns (<= L/2 once there are 4 columns)
-    away, or out of reach either way when there are 3.
+    Each (x, y) column's neighbour columns that come after it in the sort (the others hold only
+    j < i) are found once. For particle i, a neighbour column at distance rho in x-y can hold
+    partners only within dz = sqrt(c^2 - rho^2) of z_i, c = r_i + reach + max r_j: its candidates
+    are the z cells that range covers, one contiguous range of the sort. Thread block t of
+    T = len(fills) takes the t-th run of columns and writes its rows in order to
+    out[t capacity:(t+1) capacity] (the last slot of each block is slack); ``fills[t]`` gets
+    the number of hits it found, more than capacity - 1 if its block overflowed. Columns away
+    from a periodic edge skip the minimum image: their candidates are at most two columns
+    (<= L/2 once there are 4 columns) away, or out of reach either way when there are 3.
     """
     nx, ny, nz = n_cells[0], n_cells[1], n_cells[2]
+    size_x = box[0] / nx
+    size_y = box[1] / ny
+    size_z = box[2] / nz
     lo_x, hi_x = _stencil_offsets(nx, periodic[0])
     lo_y, hi_y = _stencil_offsets(ny, periodic[1])
+    geometric_x = not (periodic[0] and nx < 3)
+    geometric_y = not (periodic[1] and ny < 3)
+    largest = 0.0
+    for i in range(positions.shape[0]):
+        largest = max(largest, radius[i])
+    # a margin far above the round-off of the bounds below, far below a cell
+    margin = 1e-9 * (reach + 2.0 * largest)
     threads = fills.shape[0]
     columns = nx * ny
     for t in prange(threads):
@@ -126,6 +153,10 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
         last_slot = first_slot + capacity - 1
         fill = first_slot
         neighbour_bases = np.empty(9, dtype=np.int64)
+        offset_x = np.empty(9, dtype=np.int64)
+        offset_y = np.empty(9, dtype=np.int64)
+        range_first = np.empty(9, dtype=np.int64)
+        range_stop = np.empty(9, dtype=np.int64)
         for column in range(t * columns // threads, (t + 1) * columns // threads):
             c0 = column // ny
             c1 = column % ny
@@ -138,29 +169,41 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
                     continue
                 for b in range(lo_y, hi_y + 1):
                     n1 = _neighbour_cell(c1 + b, ny, periodic[1])
-                    if n1 >= 0:
+                    if n1 >= 0 and n0 * ny + n1 >= column:
                         neighbour_bases[n_neighbours] = (n0 * ny + n1) * nz
+                        offset_x[n_neighbours] = a if geometric_x else 2
+                        offset_y[n_neighbours] = b if geometric_y else 2
                         n_neighbours += 1
             wrap_x = periodic[0] and (c0 == 0 or c0 == nx - 1)
             wrap_y = periodic[1] and (c1 == 0 or c1 == ny - 1)
-            for c2 in range(nz):
-                cell = column * nz + c2
-                low = max(c2 - Z_SLICES_PER_CELL, 0)
-                high = min(c2 + Z_SLICES_PER_CELL, nz - 1) + 1
-                for i in range(starts[cell], starts[cell + 1]):
-                    xi = positions[i, 0]
-                    yi = positions[i, 1]
-                    zi = positions[i, 2]
-                    ri = radius[i] + reach
-                    found = fill
-                    for m in range(n_neighbours):
-                        base = neighbour_bases[m]
-                        first = max(starts[base + low], i + 1)
-                        stop = starts[base + high]
-                        found = _scan_range(first, stop, xi, yi, zi, ri, positions, radius, box,
-                                            wrap_x, wrap_y, out, found, last_slot)
-                    counts[i] = found - fill
-                    fill = found
+            x_low = c0 * size_x
+            y_low = c1 * size_y
+            for i in range(starts[column * nz], starts[(column + 1) * nz]):
+                xi = positions[i, 0]
+                yi = positions[i, 1]
+                zi = positions[i, 2]
+                ri = radius[i] + reach
+                reach_sq = (ri + largest) * (ri + largest)
+                below_x = xi - x_low
+                above_x = x_low + size_x - xi
+                below_y = yi - y_low
+                above_y = y_low + size_y - yi
+                # all ranges first: their bounds are independent and overlap in the pipeline
+                for m in range(n_neighbours):
+                    gx = _gap(offset_x[m], below_x, above_x)
+                    gy = _gap(offset_y[m], below_y, above_y)
+                    dz = math.sqrt(max(reach_sq - gx * gx - gy * gy, 0.0)) + margin
+                    low = min(int(max(zi - dz, 0.0) / size_z), nz - 1)
+                    high = min(int(min(zi + dz, box[2]) / size_z), nz - 1)
+                    base = neighbour_bases[m]
+                    range_first[m] = max(starts[base + low], i + 1)
+                    range_stop[m] = starts[base + high + 1]
+                found = fill
+                for m in range(n_neighbours):
+                    found = _scan_range(range_first[m], range_stop[m], xi, yi, zi, ri, positions, radius, box,
+                                        wrap_x, wrap_y, out, found, last_slot)
+                counts[i] = found - fill
+                fill = found
         fills[t] = fill - first_slot
 
 
