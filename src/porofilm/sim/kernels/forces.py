@@ -51,6 +51,12 @@ def _wall_and_body_force(
     fx = -drag * velocities[i, 0]
     fy = -drag * velocities[i, 1]
     fz = -drag * velocities[i, 2]
+    # most particles are out of reach of both walls: the conditions below, all false at once
+    nearer = min(z, z_high - z)
+    if nearer >= r + history_reach and (
+        anchor_stiffness <= 0.0 or binding[i] <= 0.0 or nearer * nearer > 2.0 * outer_radius[i] * outer_radius[i]
+    ):
+        return fx, fy, fz
     for wall in range(2):
         if wall == 0:
             d = z
