@@ -136,7 +136,9 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
     nx, ny, nz = n_cells[0], n_cells[1], n_cells[2]
     size_x = box[0] / nx
     size_y = box[1] / ny
-    size_z = box[2] / nz
+    # z cells per metre: multiplying by it rounds differently from the division that sorted
+    # the particles by at most an ulp, far inside the margin added to dz
+    per_z = nz / box[2]
     lo_x, hi_x = _stencil_offsets(nx, periodic[0])
     lo_y, hi_y = _stencil_offsets(ny, periodic[1])
     geometric_x = not (periodic[0] and nx < 3)
@@ -193,8 +195,8 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
                     gx = _gap(offset_x[m], below_x, above_x)
                     gy = _gap(offset_y[m], below_y, above_y)
                     dz = math.sqrt(max(reach_sq - gx * gx - gy * gy, 0.0)) + margin
-                    low = min(int(max(zi - dz, 0.0) / size_z), nz - 1)
-                    high = min(int(min(zi + dz, box[2]) / size_z), nz - 1)
+                    low = min(int(max(zi - dz, 0.0) * per_z), nz - 1)
+                    high = min(int(min(zi + dz, box[2]) * per_z), nz - 1)
                     base = neighbour_bases[m]
                     range_first[m] = max(starts[base + low], i + 1)
                     range_stop[m] = starts[base + high + 1]
