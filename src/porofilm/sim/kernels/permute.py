@@ -15,8 +15,8 @@ def gather_particles(
 
     ``order`` (n,) int64 is a permutation of 0..n-1; the arrays have the shapes and dtypes of
     ``ParticleState`` and at least n rows; each target must be a separate array of its own.
-    One pass reads ``order`` once and each row once, which makes the re-sort 2.5-3x cheaper
-    than permuting the arrays one by one in place.
+    One pass reads ``order`` once and each row once: with the copy back into the state, the
+    re-sort costs 1.4-1.6x less than permuting the arrays one by one in place.
     """
     for i in prange(order.shape[0]):
         k = order[i]
