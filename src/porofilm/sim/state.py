@@ -129,8 +129,8 @@ class ParticleState:
         current = [getattr(self, name) for name in _ARRAY_FIELDS]
         spare = [self._spare_like(name, array) for name, array in zip(_ARRAY_FIELDS, current)]
         gather_particles(order, *current, *spare)
-        for name, array, replacement in zip(_ARRAY_FIELDS, current, spare):
-            array[: self.count] = replacement[: self.count]
+        for array, gathered in zip(current, spare):
+            array[: self.count] = gathered[: self.count]
 
     def _spare_like(self, name: str, array: np.ndarray) -> np.ndarray:
         """The kept spare array for field ``name``, of ``array``'s shape and dtype."""

@@ -240,11 +240,12 @@ def particle_forces(
             buffer[i, 1] += fy
             buffer[i, 2] += fz
     if threads > 1:
-        for i in prange(count):
+        # rows of block 0 are complete in ``forces``; row i has blocks 1 .. i // block to add
+        for i in prange(block, count):
             fx = forces[i, 0]
             fy = forces[i, 1]
             fz = forces[i, 2]
-            for t in range(1, min(threads, i // block + 1)):
+            for t in range(1, i // block + 1):
                 fx += buffers[t - 1, i, 0]
                 fy += buffers[t - 1, i, 1]
                 fz += buffers[t - 1, i, 2]
