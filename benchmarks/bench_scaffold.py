@@ -4,8 +4,9 @@ A dense random packing of 100,000 particles in the paper's 50 um box (x, y perio
 particle whose centre would lie inside the scaffold's solid moved out of the list (in a run,
 centres stay in the pores), for each family at the paper's optimum. The script times all the
 forces without the scaffold (contact, adhesion, walls, anchoring, drag over the half neighbour
-list) and the scaffold kernel (SDF, gradient and contact for every particle) in the same process
-and prints medians and their ratio.
+list) and the scaffold kernel (SDF, gradient and contact for every particle) under each contact law
+(``nufeb``: the rigid-particle layers; ``wall``: the stiff wall law) in the same process and prints
+medians and their ratio.
 
     python benchmarks/bench_scaffold.py [N]
 """
@@ -15,6 +16,9 @@ from __future__ import annotations
 import statistics
 import sys
 import time
+
+import dataclasses
+import itertools
 
 import numpy as np
 
@@ -55,18 +59,21 @@ def main(n: int) -> None:
     mechanics.rebuild(state)
     pair = median_seconds(lambda: mechanics.compute_forces(state, update_history=True))
     print(f"{n} particles; all forces without scaffold: {pair * 1e3:.2f} ms ({pair / n * 1e9:.1f} ns/particle)")
-    print(f"{'scaffold':<10} {'N':>3} {'D':>5} {'scaffold ms':>12} {'ns/particle':>12} {'vs cell-cell':>13} {'touching':>9}")
-    for family, n_unit, d_bar in DESIGNS:
+    print(f"{'scaffold':<10} {'N':>3} {'D':>5} {'law':>6} {'scaffold ms':>12} {'ns/particle':>12} "
+          f"{'vs cell-cell':>13} {'touching':>9}")
+    for (family, n_unit, d_bar), law in itertools.product(DESIGNS, ("nufeb", "nufeb-layers", "wall")):
         scaffold = make_scaffold(family, n_unit, d_bar)
         in_fluid = ParticleState.empty(n)
         keep = scaffold.sdf(state.live("positions")) > 0
         in_fluid.add(state.live("positions")[keep], radius=state.live("radius")[keep], mass=state.live("mass")[keep])
-        contact = ScaffoldContact(scaffold, 2000.0, 500.0)
-        seconds = median_seconds(lambda: contact(in_fluid))
+        law_scenario = dataclasses.replace(scenario, scaffold=dataclasses.replace(scenario.scaffold, contact=law))
+        contact = ScaffoldContact(scaffold, law_scenario)
+        binding = np.zeros(in_fluid.capacity)
+        seconds = median_seconds(lambda: contact(in_fluid, binding))
         m = in_fluid.count
-        touching = int(np.count_nonzero(contact.signed_distance[:m] < in_fluid.radius[:m]))
+        touching = int(np.count_nonzero(scaffold.sdf(in_fluid.live("positions")) < in_fluid.radius[:m]))
         seconds *= n / m  # per particle of the full packing, as the cell-cell time is
-        print(f"{family:<10} {n_unit:>3} {d_bar:>5} {seconds * 1e3:>12.2f} {seconds / n * 1e9:>12.1f} "
+        print(f"{family:<10} {n_unit:>3} {d_bar:>5} {law:>6} {seconds * 1e3:>12.2f} {seconds / n * 1e9:>12.1f} "
               f"{100 * seconds / pair:>12.1f}% {touching:>9}")
 
 

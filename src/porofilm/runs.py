@@ -8,7 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from porofilm.errors import InputError
-from porofilm.scenario import Scenario, ScaffoldSpec
+from porofilm.scenario import Scenario
 from porofilm.sim.setup import scaffold_for
 from porofilm.sim.simulation import CHECKPOINT_NAME, RunSummary, Simulation
 
@@ -38,13 +38,15 @@ def with_overrides(
     if family is not None or scaffold_file is not None:
         if scaffold_file is not None:
             voxel = voxel_size_m if voxel_size_m is not None else scenario.scaffold.voxel_size_m
-            changes["scaffold"] = ScaffoldSpec(family="file", file=scaffold_file, voxel_size_m=voxel)
+            changes["scaffold"] = dataclasses.replace(
+                scenario.scaffold, family="file", file=scaffold_file, voxel_size_m=voxel
+            )
         elif family == "unconfined":
-            changes["scaffold"] = ScaffoldSpec(family="none")
+            changes["scaffold"] = dataclasses.replace(scenario.scaffold, family="none")
         else:
             if n_unit is None or d_bar is None:
                 raise InputError("n_unit", n_unit, f"--n-unit and --d-bar are required with --family {family}")
-            changes["scaffold"] = ScaffoldSpec(family=family, n_unit=n_unit, d_bar=d_bar)
+            changes["scaffold"] = dataclasses.replace(scenario.scaffold, family=family, n_unit=n_unit, d_bar=d_bar)
             if scenario.name in PAPER_SCENARIOS:
                 changes["name"] = family  # the paper's box with this family's scaffold
     if nutrient_mode is not None:

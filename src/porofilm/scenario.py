@@ -184,12 +184,26 @@ class GridSpec:
             check_int_range(f"grid.shape[{axis}]", n, 1, 1024)
 
 
+SCAFFOLD_CONTACT_LAWS = ("nufeb", "nufeb-layers", "wall")
+
+
 @dataclass(frozen=True)
 class ScaffoldSpec:
     """The porous material: none, one of the paper's families (SPEC 8), or a file.
 
     ``file`` is a voxel image (.npy of booleans, True = solid, or a .tif/.tiff stack) with
     ``voxel_size_m``, or a closed .stl mesh sampled at ``voxel_size_m``.
+
+    ``contact`` chooses how cells meet the solid (``sim.kernels.scaffold``):
+      - ``"nufeb"`` (default): as the seed study's scaffold met them: rigid spheres of
+        ``particle_diameter_m`` and ``particle_density_kg_m3`` at the points of a cubic lattice
+        of ``particle_spacing_m`` that lie inside the solid, each acting on a cell through
+        NUFEB's cell-cell contact and EPS adhesion. Grid cells holding such spheres count as
+        holding biomass for the nutrients' diffusion factor, as NUFEB counts every atom.
+      - ``"nufeb-layers"``: the same spheres smeared over planes parallel to the surface (their
+        mean over lateral position), the outermost ``outer_layer_depth_fraction`` x the spacing
+        below it: a force along the SDF gradient only, without the lattice's roughness.
+      - ``"wall"``: the stiff z-wall law along the SDF gradient.
     """
 
     family: str = "none"
@@ -197,12 +211,32 @@ class ScaffoldSpec:
     d_bar: float = 0.5
     file: str = ""
     voxel_size_m: float = 0.5e-6
+    contact: str = "nufeb"
+    particle_diameter_m: float = 0.5e-6
+    particle_spacing_m: float = 0.4e-6
+    particle_density_kg_m3: float = 150.0
+    outer_layer_depth_fraction: float = 0.5
 
     def __post_init__(self) -> None:
         check_choice("scaffold.family", self.family, SCAFFOLD_FAMILIES)
         if self.family == "file" and not self.file:
             raise InputError("scaffold.file", self.file, "must name a voxel image or STL file when family = 'file'")
         check_positive("scaffold.voxel_size_m", self.voxel_size_m, "m")
+        check_choice("scaffold.contact", self.contact, SCAFFOLD_CONTACT_LAWS)
+        check_range("scaffold.particle_diameter_m", self.particle_diameter_m, 1e-8, 1e-5, "m")
+        check_range("scaffold.particle_spacing_m", self.particle_spacing_m, 1e-8, self.particle_diameter_m, "m")
+        check_positive("scaffold.particle_density_kg_m3", self.particle_density_kg_m3, "kg/m^3")
+        check_range("scaffold.outer_layer_depth_fraction", self.outer_layer_depth_fraction, 0.0, 1.0)
+
+    @property
+    def rigid_particles(self) -> bool:
+        """Whether cells meet the solid as the seed study's lattice of rigid spheres."""
+        return self.contact in ("nufeb", "nufeb-layers")
+
+    @property
+    def particle_mass_kg(self) -> float:
+        """Mass of one rigid scaffold sphere (kg)."""
+        return self.particle_density_kg_m3 * math.pi / 6.0 * self.particle_diameter_m**3
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ def test_growing_cells_never_sink_into_the_scaffold(constant_field):
         name="press", steps=2000, seed=2, box=BoxSpec(*BOX), grid=GridSpec((4, 4, 4)), nutrients=None,
         regions=RegionsSpec((0.0, 6e-6), MATERIAL, (14e-6, 20e-6)),
         inoculum=InoculumSpec(count=120, region_z_m=(0.0, 5e-6)),
-        scaffold=ScaffoldSpec(family="spheres", n_unit=2, d_bar=1.0),
+        scaffold=ScaffoldSpec(family="spheres", n_unit=2, d_bar=1.0, contact="wall"),
     )
     scaffold = make_scaffold("spheres", 2, 1.0, box_m=BOX, material_z_m=MATERIAL)
     sim = Simulation(scenario, nutrient_field=constant_field((4, 4, 4)), scaffold=scaffold)

@@ -19,4 +19,4 @@ def test_membrane_with_the_papers_n15_unit_cell(d_bar, blocked):
         assert summary.n_bio == 0
         assert simulation.last_row["max_z_m"] < scenario.regions.material_z_m[1]
     else:
-        assert summary.n_bio > 20  # 134 with this seed
+        assert summary.n_bio > 20

@@ -24,7 +24,9 @@ class BiologyReport:
 class Biology:
     """Applies the biology of one scenario to a particle state and a nutrient field."""
 
-    def __init__(self, scenario: Scenario, nutrient_field):
+    def __init__(self, scenario: Scenario, nutrient_field, scaffold_cells: np.ndarray | None = None):
+        """``scaffold_cells``: bool, grid shape, grid cells whose scaffold counts as biomass for
+        the nutrients (a rigid-particle scaffold's, as NUFEB counts its atoms), or None."""
         self.scenario = scenario
         self.field = nutrient_field
         self.box = np.array(scenario.box.lengths, dtype=np.float64)
@@ -32,6 +34,7 @@ class Biology:
         shape = scenario.grid.shape
         self.het_density = np.zeros(shape)
         self.biomass_present = np.zeros(shape, dtype=np.bool_)
+        self.scaffold_cells = scaffold_cells
         self.nutrient_seconds = 0.0
 
     def deposit(self, state: ParticleState) -> None:
@@ -40,6 +43,8 @@ class Biology:
             state.positions, state.mass, state.species, state.count, self.scenario.grid_spacing_m,
             self.het_density, self.biomass_present,
         )
+        if self.scaffold_cells is not None:
+            self.biomass_present |= self.scaffold_cells
 
     def step(self, state: ParticleState, step: int) -> BiologyReport:
         cells = self.scenario.cells

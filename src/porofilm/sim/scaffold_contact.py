@@ -1,44 +1,125 @@
-"""Binds a scaffold's kernel record to the scaffold contact kernel for the run loop."""
+"""Binds a scaffold's kernel record to the scaffold contact law of a scenario for the run loop."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from porofilm.sim.kernels.scaffold import project_out_of_solid, scaffold_forces
+from porofilm.scenario import Scenario
+from porofilm.sim.kernels.scaffold import (
+    project_out_of_solid,
+    rigid_particle_scaffold_forces,
+    scaffold_forces,
+    sphere_lattice_scaffold_forces,
+)
 from porofilm.sim.state import ParticleState
 
 
 class ScaffoldContact:
-    """Adds scaffold contact forces; keeps the last signed distance of every particle (m)."""
+    """Adds scaffold contact forces with the scenario's law (``[scaffold] contact``); under the
+    SDF laws keeps the last signed distance of every particle (m)."""
 
-    def __init__(self, scaffold, stiffness_n_m: float, damping_per_s: float):
+    def __init__(self, scaffold, scenario: Scenario):
         spec = scaffold.kernel_spec()
         self.code = int(spec.code)
         self.params = np.ascontiguousarray(spec.params, dtype=np.float64)
         self.grid = np.ascontiguousarray(spec.grid, dtype=np.float64)
         self.origin = np.ascontiguousarray(spec.grid_origin_m, dtype=np.float64)
         self.spacing = float(spec.grid_spacing_m)
-        self.stiffness = stiffness_n_m
-        self.damping = damping_per_s
+        self.law = scenario.scaffold.contact
+        self.mechanics = scenario.mechanics
+        self.spheres = scenario.scaffold
+        self.box = np.array(scenario.box.lengths, dtype=np.float64)
+        self.periodic = np.array(scenario.box.periodic, dtype=np.bool_)
+        self.layer_depth_m = self.spheres.outer_layer_depth_fraction * self.spheres.particle_spacing_m
+        self.adhesion_reach = (
+            self.mechanics.neighbour_skin_m if self.mechanics.adhesion_limited_to_skin else np.inf
+        )
+        self.lattice = None
+        self.lattice_slab = np.zeros(2)
+        if self.law == "nufeb":
+            self.lattice = scaffold_sphere_lattice(scaffold, scenario)
+            h = self.spheres.particle_spacing_m
+            layers = np.flatnonzero(self.lattice.any(axis=(0, 1)))
+            radius = 0.5 * self.spheres.particle_diameter_m
+            if layers.size:
+                self.lattice_slab = np.array([(layers[0] + 0.5) * h - radius, (layers[-1] + 0.5) * h + radius])
+            else:
+                self.lattice_slab = np.array([np.inf, -np.inf])
         self.signed_distance = np.zeros(0)
 
-    def __call__(self, state: ParticleState) -> None:
+    def __call__(self, state: ParticleState, binding: np.ndarray) -> None:
+        """Add the scaffold's force on every live particle to ``state.forces``; ``binding``
+        (>= count,) kg: each particle's adhesion EPS mass."""
         if self.signed_distance.shape[0] < state.capacity:
             self.signed_distance = np.zeros(state.capacity)
-        scaffold_forces(
-            state.positions, state.velocities, state.radius, state.mass, state.count, self.code, self.params,
-            self.grid, self.origin, self.spacing, self.stiffness, self.damping, state.forces,
-            self.signed_distance,
-        )
+        m = self.mechanics
+        spheres = self.spheres
+        if self.law == "wall":
+            scaffold_forces(
+                state.positions, state.velocities, state.radius, state.mass, state.count, self.code,
+                self.params, self.grid, self.origin, self.spacing, m.wall_stiffness_n_m, m.wall_damping_per_s,
+                state.forces, self.signed_distance,
+            )
+        elif self.law == "nufeb-layers":
+            rigid_particle_scaffold_forces(
+                state.positions, state.radius, state.outer_radius, binding, state.count, self.code, self.params,
+                self.grid, self.origin, self.spacing, 0.5 * spheres.particle_diameter_m,
+                spheres.particle_spacing_m, self.layer_depth_m, spheres.particle_mass_kg, m.contact_stiffness_n_m,
+                m.adhesion_stiffness_per_s2, self.adhesion_reach, state.forces, self.signed_distance,
+            )
+        else:
+            sphere_lattice_scaffold_forces(
+                state.positions, state.radius, state.outer_radius, binding, state.count, self.lattice,
+                self.lattice_slab, self.box, self.periodic, 0.5 * spheres.particle_diameter_m,
+                spheres.particle_spacing_m, spheres.particle_mass_kg, m.contact_stiffness_n_m,
+                m.adhesion_stiffness_per_s2, self.adhesion_reach, state.forces,
+            )
 
-    def project_out(self, state: ParticleState, box: np.ndarray, depth_fraction: float = 0.9) -> int:
-        """Put particles found deep inside solid back on its surface; returns how many moved."""
+    def project_out(self, state: ParticleState, box: np.ndarray) -> int:
+        """Put particles placed where the contact law cannot free them back on the solid's
+        surface; returns how many moved.
+
+        Under the wall law, centres deeper than 0.9 r go to s = r. Under the rigid-particle laws
+        a cell whose centre lies past the outermost plane of spheres (taken h / 2 deep for the
+        sphere-by-sphere law) is held about as much inward as outward, so centres deeper than
+        that plane go to the surface (s = 0), from where the law pushes them out as NUFEB's
+        spheres would.
+        """
+        if self.law == "wall":
+            depth_fraction, depth_offset, target_fraction = 0.9, 0.0, 1.0
+        else:
+            depth_fraction, depth_offset, target_fraction = 0.0, self.layer_depth_m, 0.0
         return int(project_out_of_solid(
             state.positions, state.radius, state.count, self.code, self.params, self.grid, self.origin,
-            self.spacing, box, depth_fraction,
+            self.spacing, box, depth_fraction, depth_offset, target_fraction,
         ))
 
-    def deepest_penetration_m(self, state: ParticleState) -> float:
-        """How far the deepest particle centre lies inside solid (m, >= 0)."""
-        s = self.signed_distance[: state.count]
-        return float(max(0.0, -s.min(initial=0.0)))
+
+def scaffold_sphere_lattice(scaffold, scenario: Scenario) -> np.ndarray:
+    """Which points of the rigid spheres' lattice lie inside the solid: bool (n_x, n_y, n_z).
+
+    Point (i, j, k) is ((i + 1/2) h, (j + 1/2) h, (k + 1/2) h), h the scenario's
+    ``scaffold.particle_spacing_m``, n = floor(L / h) per axis (the seed study's construction);
+    evaluated one z plane at a time.
+    """
+    h = scenario.scaffold.particle_spacing_m
+    axes = [(np.arange(int(np.floor(length / h + 1e-9))) + 0.5) * h for length in scenario.box.lengths]
+    gx, gy = np.meshgrid(axes[0], axes[1], indexing="ij")
+    occupied = np.zeros((axes[0].size, axes[1].size, axes[2].size), dtype=bool)
+    for k, z in enumerate(axes[2]):
+        points = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)])
+        occupied[:, :, k] = (scaffold.sdf(points) < 0.0).reshape(gx.shape)
+    return occupied
+
+
+def scaffold_sphere_cells(lattice: np.ndarray, scenario: Scenario) -> np.ndarray:
+    """Nutrient grid cells holding at least one sphere centre of ``lattice`` (from
+    :func:`scaffold_sphere_lattice`): bool, the grid's shape."""
+    h = scenario.scaffold.particle_spacing_m
+    shape = tuple(scenario.grid.shape)
+    cell = scenario.grid_spacing_m
+    occupied = np.zeros(shape, dtype=bool)
+    i, j, k = np.nonzero(lattice)
+    index = [np.minimum(((n + 0.5) * h / cell).astype(np.int64), size - 1) for n, size in zip((i, j, k), shape)]
+    occupied[index[0], index[1], index[2]] = True
+    return occupied

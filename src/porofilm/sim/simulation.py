@@ -108,7 +108,7 @@ class Simulation:
             nutrient_field = default_nutrient_field(scenario, solid)
         self.field = nutrient_field
         self.mechanics = Mechanics(scenario, scaffold_kernel=self._scaffold_kernel(scenario, scaffold))
-        self.biology = Biology(scenario, nutrient_field)
+        self.biology = Biology(scenario, nutrient_field, self._scaffold_cells(scenario, scaffold))
         self.step = 0
         self.particle_steps = 0
         self.wall_s = 0.0
@@ -125,13 +125,20 @@ class Simulation:
             )
 
     @staticmethod
+    def _scaffold_cells(scenario: Scenario, scaffold):
+        if scaffold is None or not scenario.scaffold.rigid_particles:
+            return None
+        from porofilm.sim.scaffold_contact import scaffold_sphere_cells, scaffold_sphere_lattice
+
+        return scaffold_sphere_cells(scaffold_sphere_lattice(scaffold, scenario), scenario)
+
+    @staticmethod
     def _scaffold_kernel(scenario: Scenario, scaffold):
         if scaffold is None:
             return None
         from porofilm.sim.scaffold_contact import ScaffoldContact
 
-        mechanics = scenario.mechanics
-        return ScaffoldContact(scaffold, mechanics.wall_stiffness_n_m, mechanics.wall_damping_per_s)
+        return ScaffoldContact(scaffold, scenario)
 
     def _setup_mechanics(self) -> None:
         if self.mechanics.reference.shape[0] != self.state.count:

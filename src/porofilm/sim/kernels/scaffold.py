@@ -1,13 +1,24 @@
 """Cell-scaffold contact through the scaffold's signed distance function (SPEC section 5).
 
-A particle whose signed distance s to the solid is below its inner radius r feels the wall
-contact force of the z walls along the SDF gradient g (unit, pointing into the fluid):
-F = (k_w (r - s) - m gamma_w (v . g)) g.
+Two laws, chosen by ``[scaffold] contact``:
+
+- ``wall`` (:func:`scaffold_forces`): a particle whose signed distance s to the solid is below
+  its inner radius r feels the wall contact force of the z walls along the SDF gradient g (unit,
+  pointing into the fluid): F = (k_w (r - s) - m gamma_w (v . g)) g.
+- ``nufeb`` (:func:`rigid_particle_scaffold_forces`): the seed study's scaffold, rigid spheres
+  of radius r_s on a cubic lattice of spacing h filling the solid, meeting cells through NUFEB's
+  particle-particle laws (pair gran/hooke contact on the inner radii, fix epsadh adhesion on the
+  outer radii), with the spheres smeared over the planes parallel to the surface in which they
+  lie (see that function).
 """
 
 from __future__ import annotations
 
+import math
+
 from numba import njit, prange
+
+from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient, sdf_and_gradient
 
 
 @njit(cache=True, inline="always")
@@ -17,7 +28,12 @@ def _signed_distance(code, params, grid, grid_origin, grid_spacing, x, y, z):
         return sdf_and_gradient(code, params, grid, grid_origin, grid_spacing, x, y, z)
     return analytic_sdf_and_gradient(code, params, x, y, z)
 
-from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient, sdf_and_gradient
+
+@njit(cache=True, inline="always")
+def _slab_gap(params, z):
+    # the families' solid lies in the material slab [params[2], params[3]] along z, so the
+    # distance to the slab bounds the distance to the solid from below
+    return max(params[2] - z, z - params[3])
 
 
 @njit(cache=True, parallel=True)
@@ -32,9 +48,7 @@ def scaffold_forces(
     for i in prange(count):
         r = radius[i]
         if analytic:
-            # the families' solid lies in the material slab [params[2], params[3]] along z, so the
-            # distance to the slab bounds the distance to the solid from below
-            gap = max(params[2] - positions[i, 2], positions[i, 2] - params[3])
+            gap = _slab_gap(params, positions[i, 2])
             if gap >= r:
                 signed_distance[i] = gap
                 continue
@@ -50,27 +64,201 @@ def scaffold_forces(
             forces[i, 2] += magnitude * gz
 
 
+@njit(cache=True, inline="always")
+def layer_normal_force(t, contact_reach, contact_stiffness, adhesion_from, adhesion_to, adhesion_coefficient):
+    """Force (N, along the surface normal, positive away from the layer's side) on a cell from
+    one plane of scaffold spheres at signed distance t (m; t > 0: the plane lies behind the
+    surface, on the solid side of the cell centre), per unit areal density of spheres (m^2).
+
+    A plane of pair partners with areal density n at distance t exerts, for a central pair law
+    f(rho) (positive repulsive), the normal force n 2 pi t int_{|t|}^inf f(rho) d rho (the
+    partners at lateral distance q lie at rho^2 = q^2 + t^2, and q dq = rho d rho). With NUFEB's
+    laws: contact f = k_n (a - rho) for rho < a = r + r_s (pair gran/hooke on inner radii),
+    adhesion f = -M k_e (rho - b) for b < rho < c, b = R + r_s, c = min(2 b, a + skin) (fix
+    epsadh flag 1 within the neighbour skin), M = e_cell + e_s, so
+    F = pi t [k_n (a - |t|)^2 - M k_e ((c - b)^2 - (max(|t|, b) - b)^2)] (each term where it
+    applies). ``adhesion_coefficient`` is M k_e (kg/s^2).
+    """
+    distance = abs(t)
+    force = 0.0
+    if distance < contact_reach:
+        gap = contact_reach - distance
+        force += contact_stiffness * gap * gap
+    if distance < adhesion_to and adhesion_to > adhesion_from:
+        span = adhesion_to - adhesion_from
+        inner = max(distance, adhesion_from) - adhesion_from
+        force -= adhesion_coefficient * (span * span - inner * inner)
+    return math.pi * t * force
+
+
 @njit(cache=True, parallel=True)
-def project_out_of_solid(positions, radius, count, code, params, grid, grid_origin, grid_spacing, box, depth_fraction):
-    """Move particles whose centre lies deeper than ``depth_fraction`` x r into the scaffold's
-    surface layer (s < depth_fraction r) out along the gradient to s = r; returns how many moved.
+def rigid_particle_scaffold_forces(
+    positions, radius, outer_radius, binding, count, code, params, grid, grid_origin, grid_spacing,
+    sphere_radius, layer_spacing, layer_depth, sphere_binding_mass, contact_stiffness, adhesion_stiffness,
+    adhesion_reach, forces, signed_distance,
+):
+    """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, along the SDF
+    gradient; store each particle's s in ``signed_distance`` as :func:`scaffold_forces` does.
+
+    The seed study's scaffold is spheres of radius ``sphere_radius`` (m) on a cubic lattice of
+    spacing ``layer_spacing`` h (m) at the lattice points inside the solid, held fixed. Locally
+    the solid is taken as a half space whose sphere centres lie in planes parallel to the
+    surface at depths d_k = ``layer_depth`` + k h (k = 0, 1, ...; layer_depth is the outermost
+    plane's depth, h / 2 on average for a lattice at a random offset to the surface), each of
+    areal density 1 / h^2, so a cell whose centre is at s from the surface meets planes at
+    t_k = s + d_k, each exerting :func:`layer_normal_force`. Cell inner radius r, outer R,
+    ``binding`` (count,) kg its adhesion EPS mass; ``sphere_binding_mass`` (kg) the spheres'
+    (NUFEB's AtomVecBio::init sets a rigid atom's outer mass to its mass). k_n N/m, k_e 1/s^2;
+    ``adhesion_reach`` (m): NUFEB's neighbour skin, beyond r + r_s of which no pair adheres
+    (infinity for no limit). The normal damping m_eff gamma_n v_n (< 1e-30 N at the seed's
+    gamma_n = 1e-5 1/s and the speed cap) is left out; like NUFEB's gran/hooke with friction 0,
+    the law has no tangential part.
+    """
+    analytic = code != CODE_GRID
+    areal_density = 1.0 / (layer_spacing * layer_spacing)
+    for i in prange(count):
+        r = radius[i]
+        contact_reach = r + sphere_radius
+        adhesion_from = outer_radius[i] + sphere_radius
+        adhesion_to = min(2.0 * adhesion_from, contact_reach + adhesion_reach)
+        reach = max(contact_reach, adhesion_to)
+        if analytic:
+            gap = _slab_gap(params, positions[i, 2])
+            if gap + layer_depth >= reach:
+                signed_distance[i] = gap
+                continue
+        s, gx, gy, gz = _signed_distance(
+            code, params, grid, grid_origin, grid_spacing, positions[i, 0], positions[i, 1], positions[i, 2]
+        )
+        signed_distance[i] = s
+        first = s + layer_depth
+        if first >= reach:
+            continue
+        coefficient = (binding[i] + sphere_binding_mass) * adhesion_stiffness
+        k = max(0, math.ceil((-reach - first) / layer_spacing))
+        magnitude = 0.0
+        while True:
+            t = first + k * layer_spacing
+            if t >= reach:
+                break
+            magnitude += layer_normal_force(
+                t, contact_reach, contact_stiffness, adhesion_from, adhesion_to, coefficient
+            )
+            k += 1
+        magnitude *= areal_density
+        forces[i, 0] += magnitude * gx
+        forces[i, 1] += magnitude * gy
+        forces[i, 2] += magnitude * gz
+
+
+@njit(cache=True, parallel=True)
+def project_out_of_solid(
+    positions, radius, count, code, params, grid, grid_origin, grid_spacing, box, depth_fraction, depth_offset,
+    target_fraction,
+):
+    """Move particles whose centre lies deeper in the solid than s = ``depth_fraction`` r -
+    ``depth_offset`` out along the gradient to s = ``target_fraction`` r; returns how many moved.
 
     Division and EPS extraction place new particles without regard to the scaffold; this puts
-    any that landed inside solid back in the pores before forces act. z stays within [r, L_z - r].
+    any that landed where the contact law cannot free them back in the pores before forces act.
+    z stays within [r, L_z - r].
     """
     moved = 0
     for i in prange(count):
         r = radius[i]
-        for _ in range(4):
+        threshold = depth_fraction * r - depth_offset
+        for attempt in range(4):
             s, gx, gy, gz = _signed_distance(
                 code, params, grid, grid_origin, grid_spacing, positions[i, 0], positions[i, 1], positions[i, 2]
             )
-            if s >= depth_fraction * r:
+            if s >= threshold:
                 break
-            shift = r - s
+            shift = target_fraction * r - s
             positions[i, 0] = (positions[i, 0] + shift * gx) % box[0]
             positions[i, 1] = (positions[i, 1] + shift * gy) % box[1]
             positions[i, 2] = min(max(positions[i, 2] + shift * gz, r), box[2] - r)
-            if _ == 0:
+            if attempt == 0:
                 moved += 1
     return moved
+
+
+@njit(cache=True, parallel=True, fastmath={"contract"})
+def sphere_lattice_scaffold_forces(
+    positions, radius, outer_radius, binding, count, occupied, slab, box, periodic, sphere_radius, spacing,
+    sphere_binding_mass, contact_stiffness, adhesion_stiffness, adhesion_reach, forces,
+):
+    """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, sphere by sphere.
+
+    The scaffold is spheres of radius ``sphere_radius`` (m) at the lattice points
+    ((i + 1/2) h, (j + 1/2) h, (k + 1/2) h), h = ``spacing`` (m), flagged in ``occupied``
+    (n_x, n_y, n_z) bool (the points inside the solid). Each sphere within reach acts on a cell
+    with NUFEB's pair laws, as in ``forces._pair_force``: contact k_n (r + r_s - d) on inner
+    radii, adhesion -(e + e_s) k_e (d - R - r_s) for R + r_s < d < min(2 (R + r_s), r + r_s +
+    ``adhesion_reach``), with ``sphere_binding_mass`` e_s (kg) and the cell's ``binding`` e (kg);
+    normal damping is left out as in :func:`rigid_particle_scaffold_forces`. ``slab`` (2,) m: the
+    z range holding every occupied point's sphere (cells farther from it are skipped); x and y
+    wrap where ``periodic``.
+    """
+    n_x, n_y, n_z = occupied.shape
+    for i in prange(count):
+        xi = positions[i, 0]
+        yi = positions[i, 1]
+        zi = positions[i, 2]
+        r = radius[i]
+        contact_reach = r + sphere_radius
+        adhesion_from = outer_radius[i] + sphere_radius
+        adhesion_to = min(2.0 * adhesion_from, contact_reach + adhesion_reach)
+        reach = max(contact_reach, adhesion_to)
+        if zi + reach <= slab[0] or zi - reach >= slab[1]:
+            continue
+        coefficient = (binding[i] + sphere_binding_mass) * adhesion_stiffness
+        span = int(math.ceil(reach / spacing))
+        cx = int(math.floor(xi / spacing))
+        cy = int(math.floor(yi / spacing))
+        cz = int(math.floor(zi / spacing))
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        for a in range(cx - span, cx + span + 1):
+            ia = a
+            sx = 0.0
+            if ia < 0 or ia >= n_x:
+                if not periodic[0]:
+                    continue
+                ia = ia % n_x
+                sx = box[0] * ((a - ia) // n_x)
+            px = (ia + 0.5) * spacing + sx
+            dx = xi - px
+            if abs(dx) >= reach:
+                continue
+            for b in range(cy - span, cy + span + 1):
+                ib = b
+                sy = 0.0
+                if ib < 0 or ib >= n_y:
+                    if not periodic[1]:
+                        continue
+                    ib = ib % n_y
+                    sy = box[1] * ((b - ib) // n_y)
+                dy = yi - ((ib + 0.5) * spacing + sy)
+                if dx * dx + dy * dy >= reach * reach:
+                    continue
+                for c in range(max(cz - span, 0), min(cz + span + 1, n_z)):
+                    if not occupied[ia, ib, c]:
+                        continue
+                    dz = zi - (c + 0.5) * spacing
+                    dsq = dx * dx + dy * dy + dz * dz
+                    if dsq >= reach * reach:
+                        continue
+                    d = math.sqrt(dsq)
+                    magnitude = 0.0
+                    if d < contact_reach:
+                        magnitude = contact_stiffness * (contact_reach - d)
+                    elif d > adhesion_from and d < adhesion_to:
+                        magnitude = -coefficient * (d - adhesion_from)
+                    scale = magnitude / d
+                    fx += scale * dx
+                    fy += scale * dy
+                    fz += scale * dz
+        forces[i, 0] += fx
+        forces[i, 1] += fy
+        forces[i, 2] += fz

@@ -1,0 +1,159 @@
+"""The rigid-particle scaffold law (``[scaffold] contact = "nufeb"``) against the sum of NUFEB's
+pair laws over the seed study's lattice of scaffold spheres."""
+
+import math
+
+import numpy as np
+import pytest
+
+from porofilm.geometry import make_scaffold
+from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, MechanicsParams, RegionsSpec, Scenario, ScaffoldSpec
+from porofilm.sim.kernels.scaffold import rigid_particle_scaffold_forces, sphere_lattice_scaffold_forces
+from porofilm.sim.scaffold_contact import ScaffoldContact, scaffold_sphere_cells, scaffold_sphere_lattice
+from porofilm.sim.simulation import Simulation
+from porofilm.sim.state import ParticleState
+
+BOX = (20e-6, 20e-6, 20e-6)
+MATERIAL = (6e-6, 14e-6)
+SPHERES = ScaffoldSpec(family="membrane", n_unit=2, d_bar=0.2)
+SPACING = SPHERES.particle_spacing_m
+SPHERE_RADIUS = SPHERES.particle_diameter_m / 2
+
+
+def pair_sum_force(cell, inner, outer, binding, mechanics, centres=None):
+    """Force (3,) N on a cell from lattice spheres (by default every one in the slab's lowest
+    3 um), by NUFEB's pair laws: gran/hooke contact on inner radii, epsadh flag 1 within the
+    neighbour skin."""
+    if centres is None:
+        n = int(round(BOX[0] / SPACING))
+        axis = (np.arange(n) + 0.5) * SPACING
+        layers = axis[(axis > MATERIAL[0]) & (axis < MATERIAL[0] + 3e-6)]
+        gx, gy, gz = np.meshgrid(axis, axis, layers, indexing="ij")
+        centres = np.column_stack([gx.ravel(), gy.ravel(), gz.ravel()])
+        delta = cell - centres
+        delta[:, :2] -= BOX[0] * np.round(delta[:, :2] / BOX[0])
+    else:
+        delta = cell - centres
+    d = np.linalg.norm(delta, axis=1)
+    contact_sum = inner + SPHERE_RADIUS
+    outer_sum = outer + SPHERE_RADIUS
+    force = np.where(d < contact_sum, mechanics.contact_stiffness_n_m * (contact_sum - d), 0.0)
+    adhesive = (d > outer_sum) & (d < 2 * outer_sum) & (d < contact_sum + mechanics.neighbour_skin_m)
+    mass_sum = binding + SPHERES.particle_mass_kg
+    force -= np.where(adhesive, mass_sum * mechanics.adhesion_stiffness_per_s2 * (d - outer_sum), 0.0)
+    return (force[:, None] * delta / d[:, None]).sum(axis=0)
+
+
+def law_force_z(scaffold, cell, inner, outer, binding, mechanics):
+    spec = scaffold.kernel_spec()
+    forces = np.zeros((1, 3))
+    rigid_particle_scaffold_forces(
+        np.array([cell]), np.array([inner]), np.array([outer]), np.array([binding]), 1, spec.code, spec.params,
+        spec.grid, spec.grid_origin_m, spec.grid_spacing_m, SPHERE_RADIUS, SPACING,
+        SPHERES.outer_layer_depth_fraction * SPACING, SPHERES.particle_mass_kg, mechanics.contact_stiffness_n_m,
+        mechanics.adhesion_stiffness_per_s2, mechanics.neighbour_skin_m, forces, np.zeros(1),
+    )
+    return forces[0]
+
+
+@pytest.mark.parametrize("gap_um", [0.15, 0.3, 0.55, 0.8, 1.0])
+def test_layer_law_is_the_lateral_mean_of_the_pair_sum(gap_um):
+    # below the membrane's solid lower face (holes at the unit-cell centres, far away); the
+    # lattice's first plane lies h / 2 above the face, as outer_layer_depth_fraction = 0.5 says
+    scaffold = make_scaffold("membrane", 2, 0.2, box_m=BOX, material_z_m=MATERIAL)
+    mechanics = MechanicsParams()
+    inner, outer, binding = 0.5e-6, 0.6e-6, 2e-17
+    z = MATERIAL[0] - gap_um * 1e-6
+    offsets = (np.arange(16) + 0.5) / 16 * SPACING
+    direct = np.mean([
+        pair_sum_force(np.array([0.4e-6 + ox, 0.4e-6 + oy, z]), inner, outer, binding, mechanics)[2]
+        for ox in offsets for oy in offsets
+    ])
+    law = law_force_z(scaffold, np.array([0.6e-6, 0.6e-6, z]), inner, outer, binding, mechanics)
+    assert law[:2] == pytest.approx([0.0, 0.0], abs=1e-6 * abs(law[2]))
+    assert law[2] == pytest.approx(direct, rel=0.01, abs=1e-3 * abs(direct) + 1e-22)
+    assert direct != 0.0
+
+
+def test_sphere_lattice_law_is_the_pair_sum_over_the_solid_spheres():
+    # a 25 um box holds 62 lattice points per side, so the periodic seam is irregular; cells
+    # near the lower face, a hole's wall and the seam
+    box = (25e-6, 25e-6, 20e-6)
+    scenario = Scenario(
+        name="lattice", steps=1, box=BoxSpec(*box), grid=GridSpec((5, 5, 4)), nutrients=None,
+        regions=RegionsSpec((0.0, 6e-6), MATERIAL, (14e-6, 20e-6)), inoculum=InoculumSpec(count=1),
+        scaffold=ScaffoldSpec(family="membrane", n_unit=2, d_bar=0.5),
+    )
+    scaffold = make_scaffold("membrane", 2, 0.5, box_m=box, material_z_m=MATERIAL)
+    lattice = scaffold_sphere_lattice(scaffold, scenario)
+    assert lattice.shape == (62, 62, 50)
+    points = np.argwhere(lattice)
+    centres = (points + 0.5) * SPACING
+    centres = np.concatenate([centres + [dx, dy, 0.0] for dx in (-box[0], 0, box[0]) for dy in (-box[1], 0, box[1])])
+    mechanics = MechanicsParams()
+    rng = np.random.default_rng(4)
+    cells = np.concatenate([
+        np.column_stack([rng.uniform(0, 25e-6, 40), rng.uniform(0, 25e-6, 40), rng.uniform(5e-6, 6.3e-6, 40)]),
+        np.column_stack([6.25e-6 + 2.5e-6 + rng.uniform(-0.5e-6, 0.6e-6, 40), np.full(40, 6.25e-6),
+                         rng.uniform(6e-6, 14e-6, 40)]),
+        np.column_stack([rng.uniform(-0.3e-6, 0.3e-6, 40) % 25e-6, rng.uniform(0, 25e-6, 40), np.full(40, 5.6e-6)]),
+    ])
+    inner, outer, binding = 0.55e-6, 0.65e-6, 1.5e-17
+    forces = np.zeros((len(cells), 3))
+    sphere_lattice_scaffold_forces(
+        cells, np.full(len(cells), inner), np.full(len(cells), outer), np.full(len(cells), binding), len(cells),
+        lattice, np.array([0.0, box[2]]), np.array(box), np.array([True, True, False]), SPHERE_RADIUS, SPACING,
+        SPHERES.particle_mass_kg, mechanics.contact_stiffness_n_m, mechanics.adhesion_stiffness_per_s2,
+        mechanics.neighbour_skin_m, forces,
+    )
+    expected = np.array([pair_sum_force(c, inner, outer, binding, mechanics, centres) for c in cells])
+    assert np.abs(expected).max() > 0
+    assert forces == pytest.approx(expected, rel=1e-9, abs=1e-12 * np.abs(expected).max())
+
+
+def test_layer_law_repels_in_contact_and_attracts_in_the_adhesion_shell():
+    scaffold = make_scaffold("membrane", 2, 0.2, box_m=BOX, material_z_m=MATERIAL)
+    mechanics = MechanicsParams()
+    inner, outer, binding = 0.5e-6, 0.6e-6, 2e-17
+    below = [law_force_z(scaffold, np.array([0.6e-6, 0.6e-6, MATERIAL[0] - g]), inner, outer, binding, mechanics)[2]
+             for g in (0.3e-6, 1.0e-6, 1.5e-6)]
+    assert below[0] < 0  # pushed down, away from the solid above
+    assert below[1] > 0  # drawn up by the spheres' adhesion
+    # beyond r + r_s + skin - h / 2 of the face nothing acts
+    assert below[2] == 0.0
+    assert 1.5e-6 > inner + SPHERE_RADIUS + mechanics.neighbour_skin_m - SPACING / 2
+
+
+def test_grid_cells_with_scaffold_spheres_count_as_biomass():
+    scenario = Scenario(
+        name="cells", steps=1, box=BoxSpec(*BOX), grid=GridSpec((10, 10, 10)), nutrients=None,
+        regions=RegionsSpec((0.0, 6e-6), MATERIAL, (14e-6, 20e-6)), inoculum=InoculumSpec(count=1),
+        scaffold=SPHERES,
+    )
+    scaffold = make_scaffold("membrane", 2, 0.2, box_m=BOX, material_z_m=MATERIAL)
+    cells = scaffold_sphere_cells(scaffold_sphere_lattice(scaffold, scenario), scenario)
+    # the slab [6, 14] um on 2 um cells: z layers 3..6 are full, the others empty; the holes
+    # (radius 1 um at the unit-cell centres) are narrower than a grid cell of 2 um
+    assert cells[:, :, 3:7].all()
+    assert not cells[:, :, :3].any() and not cells[:, :, 7:].any()
+
+
+def test_growing_cells_stay_outside_the_outermost_plane_of_spheres(constant_field):
+    scenario = Scenario(
+        name="press", steps=2000, seed=2, box=BoxSpec(*BOX), grid=GridSpec((4, 4, 4)), nutrients=None,
+        regions=RegionsSpec((0.0, 6e-6), MATERIAL, (14e-6, 20e-6)),
+        inoculum=InoculumSpec(count=120, region_z_m=(0.0, 5e-6)),
+        scaffold=ScaffoldSpec(family="spheres", n_unit=2, d_bar=1.0),
+    )
+    scaffold = make_scaffold("spheres", 2, 1.0, box_m=BOX, material_z_m=MATERIAL)
+    sim = Simulation(scenario, nutrient_field=constant_field((4, 4, 4)), scaffold=scaffold)
+    assert isinstance(sim.mechanics.scaffold_kernel, ScaffoldContact)
+    sim.run()
+    s = scaffold.sdf(sim.state.live("positions"))
+    touching = s < sim.state.live("radius") + SPHERE_RADIUS - SPACING / 2
+    assert sim.state.count > 1000
+    assert touching.sum() > 20
+    # soft contact lets a pressed cell overlap the spheres, as in NUFEB, but no centre passes the
+    # outermost plane of sphere centres
+    assert s.min() > -SPHERES.outer_layer_depth_fraction * SPACING
+    assert np.quantile(s, 0.01) > -0.1e-6
