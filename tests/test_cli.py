@@ -88,3 +88,8 @@ def test_custom_voxel_scaffold_from_the_command_line(tmp_path):
     bad = porofilm("simulate", "--scenario", "quick", "--scaffold", str(tmp_path / "slab.npy"),
                    "--voxel-size", "-1", "--out", str(tmp_path / "bad"))
     assert bad.returncode == 2 and "scaffold.voxel_size_m" in bad.stderr
+
+
+def test_reproduce_refuses_a_budget_fraction_outside_its_range(tmp_path):
+    result = porofilm("reproduce", "--budget-fraction", "1.5", "--out", str(tmp_path / "r"))
+    assert result.returncode == 2 and "budget_fraction" in result.stderr

@@ -28,3 +28,12 @@ def test_demo_writes_a_report_and_resumes_without_rerunning(tmp_path):
     stamps = {p: (tmp_path / "runs" / p / "summary.json").stat().st_mtime_ns for p in runs}
     demo(tmp_path, budget=3, say=messages.append)
     assert {p: (tmp_path / "runs" / p / "summary.json").stat().st_mtime_ns for p in runs} == stamps
+
+
+def test_budget_fraction_scales_every_study_and_keeps_bayesian_steps():
+    plan = PLANS["paper"].with_budget_fraction(0.134)
+    budgets = {s.name: s.budget for s in plan.studies}
+    assert budgets == {"membrane-ei": 67, "membrane-ucb": 67, "lattice-ei": 40, "spheres-ei": 67}
+    tiny = PLANS["paper"].with_budget_fraction(0.001)
+    assert all(s.budget == PLANS["paper"].n_init + 2 for s in tiny.studies)
+    assert plan.control_sweeps == PLANS["paper"].control_sweeps

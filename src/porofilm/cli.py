@@ -104,11 +104,16 @@ def reproduce(
     workers: Annotated[int, typer.Option(help="simulations at once")] = 1,
     dask_scheduler: Annotated[Optional[str], typer.Option(help="Dask scheduler address tcp://HOST:PORT")] = None,
     out: Annotated[Path, typer.Option(help="output directory (rerun to resume)")] = Path("reproduction"),
+    budget_fraction: Annotated[
+        float, typer.Option(help="share of the scale's study budgets to run, in (0, 1]; rerun with more to extend")
+    ] = 1.0,
 ) -> None:
     """Reproduce the design study: studies, sweeps, unconfined references, then one report."""
     from porofilm.reproduce import reproduce as run_reproduction
 
-    index = run_reproduction(scale, out, workers=workers, dask_scheduler=dask_scheduler, say=_say)
+    index = run_reproduction(
+        scale, out, workers=workers, dask_scheduler=dask_scheduler, budget_fraction=budget_fraction, say=_say
+    )
     typer.echo(f"report: {index}")
 
 

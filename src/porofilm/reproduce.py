@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from porofilm.validation import check_choice, check_int_range
+from porofilm.validation import check_choice, check_int_range, check_range
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,15 @@ class ReproductionPlan:
     sweep_points: int
     control_sweeps: tuple[tuple[str, dict, tuple[str, tuple[float, ...]]], ...] = field(default=())
 
+    def with_budget_fraction(self, fraction: float) -> ReproductionPlan:
+        """The plan with every study's budget scaled by ``fraction`` in (0, 1] (rounded, and at
+        least n_init + 2 so that each study has Bayesian steps); sweeps and references stay."""
+        check_range("budget_fraction", fraction, 1e-6, 1.0)
+        studies = tuple(
+            dataclasses.replace(s, budget=max(self.n_init + 2, int(round(s.budget * fraction)))) for s in self.studies
+        )
+        return dataclasses.replace(self, studies=studies)
+
 
 PLANS = {
     "paper": ReproductionPlan(
@@ -58,8 +67,9 @@ PLANS = {
         scale="quick", scenario="quick", steps=None,
         studies=(StudyPlan("membrane", "ei", 20), StudyPlan("membrane", "ucb", 20),
                  StudyPlan("lattice", "ei", 14), StudyPlan("spheres", "ei", 18)),
-        n_init=8, unconfined_replicates=3, profile_step=2800, sweep_points=5,
-        control_sweeps=(("membrane", {"n_unit": 15}, ("d_bar", (0.1, 0.3, 0.5, 0.7, 0.9))),),
+        n_init=8, unconfined_replicates=3, profile_step=12000, sweep_points=5,
+        # N_unit 6 in the quick scenario's 20 um box is the paper's N_unit 15 unit cell (3.33 um)
+        control_sweeps=(("membrane", {"n_unit": 6}, ("d_bar", (0.1, 0.3, 0.5, 0.7, 0.9))),),
     ),
 }
 
@@ -156,12 +166,14 @@ def run_unconfined(plan: ReproductionPlan, out: Path, seed: int, say: Progress) 
 
 
 def reproduce(scale: str, out: Path, *, workers: int = 1, dask_scheduler: str | None = None, seed: int = 0,
-              say: Progress = print) -> Path:
+              budget_fraction: float = 1.0, say: Progress = print) -> Path:
     """Run the whole reproduction at ``scale`` ("quick" or "paper") into ``out``; returns the
-    report's index.html. Rerunning continues where an interrupted reproduction stopped."""
+    report's index.html. ``budget_fraction`` scales every study's budget (the paper's 1800
+    evaluations at 1.0). Rerunning continues where an interrupted reproduction stopped; rerunning
+    with a larger fraction extends the studies."""
     check_choice("scale", scale, tuple(PLANS))
     check_int_range("workers", workers, 1, 4096)
-    plan = PLANS[scale]
+    plan = PLANS[scale].with_budget_fraction(budget_fraction)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     storage = f"sqlite:///{out / 'studies.db'}"

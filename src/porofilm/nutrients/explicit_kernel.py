@@ -13,84 +13,115 @@ from the current iterate at the start of each sweep for every nutrient; D_cell i
 diffusion coefficient of the cell itself, used for all six of its faces. A nutrient stops
 being updated once max |c_new - prev| / prev < tol over all cells; the iteration ends when
 every nutrient has stopped or after ``max_iterations`` sweeps.
+
+Implementation: both nutrients are updated in one pass over the cells (the reaction computed
+in the same pass from the current iterate), from one padded buffer per nutrient into a second
+one, whose ghosts are written from the first's cells; the buffers then swap, so no sweep copies
+the cells. The stencil uses tau D_cell / h^2 precomputed per cell. Grids of at least
+``THREADED_MIN_CELLS`` cells split the rows of x among threads (the result does not depend on
+how many).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+
+_VECTOR_MATH = {"contract", "nnan", "ninf", "nsz", "reassoc"}
+
+
+@njit(cache=True, inline="always", fastmath=_VECTOR_MATH)
+def _update(buffer, coefficient, rate, i, j, k, floor):
+    """New value of one cell (i, j, k index the padded buffer) and |new - old|."""
+    centre = buffer[i, j, k]
+    neighbours = (buffer[i - 1, j, k] + buffer[i + 1, j, k]) + (buffer[i, j - 1, k] + buffer[i, j + 1, k]) + (
+        buffer[i, j, k - 1] + buffer[i, j, k + 1]
+    )
+    value = centre + coefficient * (neighbours - 6.0 * centre) + rate
+    value = value if value > 0.0 else floor
+    return value, abs(value - centre) / centre
+
+
+@njit(cache=True, inline="always", fastmath=_VECTOR_MATH)
+def _sweep_row(i, buffers, current, active, het_density, coefficients, tau, floor, mu_max, ks_s, ks_o,
+               substrate_per_growth, oxygen_per_growth, maintenance, row_change):
+    """One x row i of a sweep of the active nutrients from buffers[current[n], n] into the other
+    buffer; row_change[n, i] receives the row's max |dc/c|."""
+    ny, nz = het_density.shape[1], het_density.shape[2]
+    s_now = buffers[current[0], 0]
+    o_now = buffers[current[1], 1]
+    s_next = buffers[1 - current[0], 0]
+    o_next = buffers[1 - current[1], 1]
+    update_s = active[0]
+    update_o = active[1]
+    worst_s = 0.0
+    worst_o = 0.0
+    for j in range(ny):
+        for k in range(nz):
+            x = het_density[i, j, k]
+            s = s_now[i + 1, j + 1, k + 1]
+            o = o_now[i + 1, j + 1, k + 1]
+            oxygen_term = o / (ks_o + o)
+            r1 = mu_max * (s / (ks_s + s)) * oxygen_term
+            if update_s:
+                value, change = _update(
+                    s_now, coefficients[0, i, j, k], -substrate_per_growth * (r1 * x) * tau, i + 1, j + 1, k + 1,
+                    floor,
+                )
+                s_next[i + 1, j + 1, k + 1] = value
+                worst_s = max(worst_s, change)
+            if update_o:
+                rate = (-oxygen_per_growth * r1 * x - maintenance * oxygen_term * x) * tau
+                value, change = _update(o_now, coefficients[1, i, j, k], rate, i + 1, j + 1, k + 1, floor)
+                o_next[i + 1, j + 1, k + 1] = value
+                worst_o = max(worst_o, change)
+    row_change[0, i] = worst_s
+    row_change[1, i] = worst_o
+
+
+@njit(cache=True, fastmath=_VECTOR_MATH)
+def _fused_sweep(buffers, current, active, het_density, coefficients, tau, floor, mu_max, ks_s, ks_o,
+                 substrate_per_growth, oxygen_per_growth, maintenance, row_change):
+    """One sweep (see :func:`_sweep_row`): buffers (2, 2, nx+2, ny+2, nz+2), coefficients
+    (2, nx, ny, nz) = tau D_cell / h^2, row_change (2, nx)."""
+    for i in range(het_density.shape[0]):
+        _sweep_row(i, buffers, current, active, het_density, coefficients, tau, floor, mu_max, ks_s, ks_o,
+                   substrate_per_growth, oxygen_per_growth, maintenance, row_change)
+
+
+@njit(cache=True, parallel=True, fastmath=_VECTOR_MATH)
+def _fused_sweep_threaded(buffers, current, active, het_density, coefficients, tau, floor, mu_max, ks_s, ks_o,
+                          substrate_per_growth, oxygen_per_growth, maintenance, row_change):
+    """:func:`_fused_sweep` with the x rows split among threads."""
+    for i in prange(het_density.shape[0]):
+        _sweep_row(i, buffers, current, active, het_density, coefficients, tau, floor, mu_max, ks_s, ks_o,
+                   substrate_per_growth, oxygen_per_growth, maintenance, row_change)
+
+
+# below this many cells a sweep (~1 ns a cell) is too short to pay for a parallel region per sweep
+THREADED_MIN_CELLS = 1 << 17
 
 
 @njit(cache=True)
-def _reaction(conc, het_density, reaction, mu_max, ks_s, ks_o, substrate_per_growth,
-              oxygen_per_growth, maintenance):
-    nx, ny, nz = het_density.shape
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                x = het_density[i, j, k]
-                if x == 0.0:
-                    reaction[0, i, j, k] = 0.0
-                    reaction[1, i, j, k] = 0.0
-                    continue
-                s = conc[0, i, j, k]
-                o = conc[1, i, j, k]
-                r1 = mu_max * (s / (ks_s + s)) * (o / (ks_o + o))
-                reaction[0, i, j, k] = -substrate_per_growth * (r1 * x)
-                reaction[1, i, j, k] = -oxygen_per_growth * r1 * x - maintenance * (o / (ks_o + o)) * x
-
-
-@njit(cache=True)
-def _sweep(c, p, diff, reaction, h, tau, floor):
-    """One explicit update of one nutrient; returns max |dc/c_prev|. c (nx,ny,nz), p padded."""
-    nx, ny, nz = c.shape
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                p[i + 1, j + 1, k + 1] = c[i, j, k]
-    max_change = 0.0
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                d = diff[i, j, k]
-                centre = p[i + 1, j + 1, k + 1]
-                j_right = d * (p[i + 2, j + 1, k + 1] - centre) / h
-                j_left = d * (centre - p[i, j + 1, k + 1]) / h
-                j_x = (j_right - j_left) / h
-                j_fwd = d * (p[i + 1, j + 2, k + 1] - centre) / h
-                j_bwd = d * (centre - p[i + 1, j, k + 1]) / h
-                j_y = (j_fwd - j_bwd) / h
-                j_up = d * (p[i + 1, j + 1, k + 2] - centre) / h
-                j_down = d * (centre - p[i + 1, j + 1, k]) / h
-                j_z = (j_up - j_down) / h
-                value = centre + (j_x + j_y + j_z + reaction[i, j, k]) * tau
-                if not value > 0.0:
-                    value = floor
-                c[i, j, k] = value
-                change = abs((value - centre) / centre)
-                if change > max_change:
-                    max_change = change
-    return max_change
-
-
-@njit(cache=True)
-def _refresh_ghosts(p, bulk):
-    """Ghost layer from the inner part of ``p`` (the previous sweep's cells)."""
-    nx = p.shape[0] - 2
-    ny = p.shape[1] - 2
-    nz = p.shape[2] - 2
+def _lagged_ghosts(source, target, bulk):
+    """Ghosts of ``target`` from the cells of ``source`` (the sweep's previous iterate):
+    periodic in x and y, mirror at z = 0, 2 bulk - c at the top."""
+    nx = source.shape[0] - 2
+    ny = source.shape[1] - 2
+    nz = source.shape[2] - 2
     for j in range(1, ny + 1):
         for k in range(1, nz + 1):
-            p[0, j, k] = p[nx, j, k]
-            p[nx + 1, j, k] = p[1, j, k]
+            target[0, j, k] = source[nx, j, k]
+            target[nx + 1, j, k] = source[1, j, k]
     for i in range(1, nx + 1):
         for k in range(1, nz + 1):
-            p[i, 0, k] = p[i, ny, k]
-            p[i, ny + 1, k] = p[i, 1, k]
+            target[i, 0, k] = source[i, ny, k]
+            target[i, ny + 1, k] = source[i, 1, k]
     for i in range(1, nx + 1):
         for j in range(1, ny + 1):
-            p[i, j, 0] = p[i, j, 1]
-            p[i, j, nz + 1] = 2.0 * bulk - p[i, j, nz]
+            target[i, j, 0] = source[i, j, 1]
+            target[i, j, nz + 1] = 2.0 * bulk - source[i, j, nz]
 
 
 @njit(cache=True)
@@ -99,27 +130,42 @@ def pseudo_time_iteration(conc, padded, het_density, diffusion, bulk, h, tau, to
                           oxygen_per_growth, maintenance):
     """Run NUFEB's iteration in place on ``conc`` and ``padded``.
 
-    conc (2, nx, ny, nz) kg/m^3; padded (2, nx+2, ny+2, nz+2) kg/m^3 (ghosts kept between
-    calls); het_density (nx, ny, nz) kg/m^3; diffusion (2, nx, ny, nz) m^2/s per cell;
-    bulk (2,) kg/m^3; h m; tau s. Returns (sweeps, converged (2,) bool, last max |dc/c| (2,)).
+    conc (2, nx, ny, nz) kg/m^3 (substrate, oxygen); padded (2, nx+2, ny+2, nz+2) kg/m^3
+    (ghosts kept between calls); het_density (nx, ny, nz) kg/m^3; diffusion (2, nx, ny, nz)
+    m^2/s per cell; bulk (2,) kg/m^3; h m; tau s. Returns (sweeps, converged (2,) bool, last
+    max |dc/c| (2,)).
     """
-    n_nutrients = conc.shape[0]
+    n_nutrients, nx, ny, nz = conc.shape
+    buffers = np.empty((2,) + padded.shape)
+    buffers[0] = padded
+    buffers[0, :, 1:-1, 1:-1, 1:-1] = conc
+    coefficients = diffusion * (tau / (h * h))
+    current = np.zeros(n_nutrients, dtype=np.int64)
+    active = np.ones(n_nutrients, dtype=np.bool_)
     converged = np.zeros(n_nutrients, dtype=np.bool_)
     change = np.zeros(n_nutrients)
-    reaction = np.zeros(conc.shape)
+    row_change = np.zeros((n_nutrients, nx))
     sweeps = 0
+    threaded = nx * ny * nz >= THREADED_MIN_CELLS
     while True:
-        _reaction(conc, het_density, reaction, mu_max, ks_s, ks_o, substrate_per_growth,
-                  oxygen_per_growth, maintenance)
+        if threaded:
+            _fused_sweep_threaded(buffers, current, active, het_density, coefficients, tau, floor, mu_max, ks_s,
+                                  ks_o, substrate_per_growth, oxygen_per_growth, maintenance, row_change)
+        else:
+            _fused_sweep(buffers, current, active, het_density, coefficients, tau, floor, mu_max, ks_s, ks_o,
+                         substrate_per_growth, oxygen_per_growth, maintenance, row_change)
         sweeps += 1
         for n in range(n_nutrients):
-            if converged[n]:
-                continue
-            change[n] = _sweep(conc[n], padded[n], diffusion[n], reaction[n], h, tau, floor)
-            _refresh_ghosts(padded[n], bulk[n])
-        for n in range(n_nutrients):
-            if not converged[n] and change[n] < tol:
-                converged[n] = True
+            if active[n]:
+                _lagged_ghosts(buffers[current[n], n], buffers[1 - current[n], n], bulk[n])
+                current[n] = 1 - current[n]
+                change[n] = row_change[n].max()
+                if change[n] < tol:
+                    converged[n] = True
+                    active[n] = False
         if converged.all() or sweeps >= max_iterations:
             break
+    for n in range(n_nutrients):
+        padded[n] = buffers[current[n], n]
+        conc[n] = buffers[current[n], n, 1:-1, 1:-1, 1:-1]
     return sweeps, converged, change
