@@ -48,10 +48,11 @@ def law_force_z(scaffold, cell, inner, outer, binding, mechanics):
     spec = scaffold.kernel_spec()
     forces = np.zeros((1, 3))
     rigid_particle_scaffold_forces(
-        np.array([cell]), np.array([inner]), np.array([outer]), np.array([binding]), 1, spec.code, spec.params,
+        np.array([cell]), np.zeros(1, dtype=np.int64), np.array([inner]), np.array([outer]), np.array([binding]), 1, spec.code, spec.params,
         spec.grid, spec.grid_origin_m, spec.grid_spacing_m, SPHERE_RADIUS, SPACING,
         SPHERES.outer_layer_depth_fraction * SPACING, SPHERES.particle_mass_kg, mechanics.contact_stiffness_n_m,
-        mechanics.adhesion_stiffness_per_s2, mechanics.neighbour_skin_m, forces, np.zeros(1),
+        mechanics.adhesion_stiffness_per_s2, np.full(2, inner + SPHERE_RADIUS + mechanics.neighbour_skin_m), forces,
+        np.zeros(1),
     )
     return forces[0]
 
@@ -101,10 +102,10 @@ def test_sphere_lattice_law_is_the_pair_sum_over_the_solid_spheres():
     inner, outer, binding = 0.55e-6, 0.65e-6, 1.5e-17
     forces = np.zeros((len(cells), 3))
     sphere_lattice_scaffold_forces(
-        cells, np.full(len(cells), inner), np.full(len(cells), outer), np.full(len(cells), binding), len(cells),
+        cells, np.zeros(len(cells), dtype=np.int64), np.full(len(cells), inner), np.full(len(cells), outer), np.full(len(cells), binding), len(cells),
         lattice, np.array([0.0, box[2]]), np.array(box), np.array([True, True, False]), SPHERE_RADIUS, SPACING,
         SPHERES.particle_mass_kg, mechanics.contact_stiffness_n_m, mechanics.adhesion_stiffness_per_s2,
-        mechanics.neighbour_skin_m, forces,
+        np.full(2, inner + SPHERE_RADIUS + mechanics.neighbour_skin_m), forces,
     )
     expected = np.array([pair_sum_force(c, inner, outer, binding, mechanics, centres) for c in cells])
     assert np.abs(expected).max() > 0
@@ -157,3 +158,29 @@ def test_growing_cells_stay_outside_the_outermost_plane_of_spheres(constant_fiel
     # outermost plane of sphere centres
     assert s.min() > -SPHERES.outer_layer_depth_fraction * SPACING
     assert np.quantile(s, 0.01) > -0.1e-6
+
+
+def test_adhesion_ranges_are_fixed_per_species_when_the_run_starts():
+    # NUFEB's epsadh list: maxrad per type at the run's start (0.5 um HET, no EPS) + r_s + skin
+    from porofilm.sim.scaffold_contact import adhesion_cutoffs
+
+    cutoff = adhesion_cutoffs(0.5e-6, 0.0, SPHERE_RADIUS, MechanicsParams().neighbour_skin_m)
+    assert cutoff == pytest.approx([1.25e-6, 0.75e-6])
+    scaffold = make_scaffold("membrane", 2, 0.2, box_m=BOX, material_z_m=MATERIAL)
+    spec = scaffold.kernel_spec()
+    mechanics = MechanicsParams()
+    # a grown HET (r = R = 0.65 um) 1.1 um below the face: the nearest plane of spheres lies
+    # 1.3 um away, inside its own r + r_s + skin = 1.4 um but beyond the fixed 1.25 um
+    cell = np.array([[0.6e-6, 0.6e-6, MATERIAL[0] - 1.1e-6]])
+    forces = {}
+    for label, cutoffs in (("fixed", cutoff), ("grown", np.full(2, 0.65e-6 + SPHERE_RADIUS + 0.5e-6))):
+        out = np.zeros((1, 3))
+        rigid_particle_scaffold_forces(
+            cell, np.zeros(1, dtype=np.int64), np.array([0.65e-6]), np.array([0.65e-6]), np.array([2e-17]), 1,
+            spec.code, spec.params, spec.grid, spec.grid_origin_m, spec.grid_spacing_m, SPHERE_RADIUS, SPACING,
+            0.5 * SPACING, SPHERES.particle_mass_kg, mechanics.contact_stiffness_n_m,
+            mechanics.adhesion_stiffness_per_s2, cutoffs, out, np.zeros(1),
+        )
+        forces[label] = out[0, 2]
+    assert forces["fixed"] == 0.0
+    assert forces["grown"] > 0.0

@@ -31,9 +31,13 @@ class ScaffoldContact:
         self.box = np.array(scenario.box.lengths, dtype=np.float64)
         self.periodic = np.array(scenario.box.periodic, dtype=np.bool_)
         self.layer_depth_m = self.spheres.outer_layer_depth_fraction * self.spheres.particle_spacing_m
-        self.adhesion_reach = (
-            self.mechanics.neighbour_skin_m if self.mechanics.adhesion_limited_to_skin else np.inf
-        )
+        sphere_radius = 0.5 * self.spheres.particle_diameter_m
+        if self.mechanics.adhesion_limited_to_skin:
+            self.adhesion_cutoff = adhesion_cutoffs(
+                0.5 * scenario.cells.initial_diameter_m, 0.0, sphere_radius, self.mechanics.neighbour_skin_m
+            )
+        else:
+            self.adhesion_cutoff = np.full(2, np.inf)
         self.lattice = None
         self.lattice_slab = np.zeros(2)
         if self.law == "nufeb":
@@ -62,17 +66,17 @@ class ScaffoldContact:
             )
         elif self.law == "nufeb-layers":
             rigid_particle_scaffold_forces(
-                state.positions, state.radius, state.outer_radius, binding, state.count, self.code, self.params,
+                state.positions, state.species, state.radius, state.outer_radius, binding, state.count, self.code, self.params,
                 self.grid, self.origin, self.spacing, 0.5 * spheres.particle_diameter_m,
                 spheres.particle_spacing_m, self.layer_depth_m, spheres.particle_mass_kg, m.contact_stiffness_n_m,
-                m.adhesion_stiffness_per_s2, self.adhesion_reach, state.forces, self.signed_distance,
+                m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces, self.signed_distance,
             )
         else:
             sphere_lattice_scaffold_forces(
-                state.positions, state.radius, state.outer_radius, binding, state.count, self.lattice,
+                state.positions, state.species, state.radius, state.outer_radius, binding, state.count, self.lattice,
                 self.lattice_slab, self.box, self.periodic, 0.5 * spheres.particle_diameter_m,
                 spheres.particle_spacing_m, spheres.particle_mass_kg, m.contact_stiffness_n_m,
-                m.adhesion_stiffness_per_s2, self.adhesion_reach, state.forces,
+                m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces,
             )
 
     def project_out(self, state: ParticleState, box: np.ndarray) -> int:
@@ -93,6 +97,18 @@ class ScaffoldContact:
             state.positions, state.radius, state.count, self.code, self.params, self.grid, self.origin,
             self.spacing, box, depth_fraction, depth_offset, target_fraction,
         ))
+
+
+def adhesion_cutoffs(het_radius, eps_radius, sphere_radius, skin):
+    """NUFEB's cell-sphere adhesion range per species (HET, EPS), m.
+
+    fix epsadh takes its pairs from a half neighbour list whose cutoff is per type pair,
+    maxrad_i + maxrad_j + skin, with maxrad a type's largest radius when the run starts (0 for a
+    type with no particle then, as EPS in an inoculum of cells) and fixed for the run. So a HET
+    adheres to a sphere within ``het_radius`` + r_s + skin, an EPS particle within
+    ``eps_radius`` + r_s + skin, whatever their radii grow to.
+    """
+    return np.array([het_radius + sphere_radius + skin, eps_radius + sphere_radius + skin])
 
 
 def scaffold_sphere_lattice(scaffold, scenario: Scenario) -> np.ndarray:

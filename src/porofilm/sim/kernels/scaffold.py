@@ -93,9 +93,9 @@ def layer_normal_force(t, contact_reach, contact_stiffness, adhesion_from, adhes
 
 @njit(cache=True, parallel=True)
 def rigid_particle_scaffold_forces(
-    positions, radius, outer_radius, binding, count, code, params, grid, grid_origin, grid_spacing,
+    positions, species, radius, outer_radius, binding, count, code, params, grid, grid_origin, grid_spacing,
     sphere_radius, layer_spacing, layer_depth, sphere_binding_mass, contact_stiffness, adhesion_stiffness,
-    adhesion_reach, forces, signed_distance,
+    adhesion_cutoff, forces, signed_distance,
 ):
     """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, along the SDF
     gradient; store each particle's s in ``signed_distance`` as :func:`scaffold_forces` does.
@@ -109,8 +109,9 @@ def rigid_particle_scaffold_forces(
     t_k = s + d_k, each exerting :func:`layer_normal_force`. Cell inner radius r, outer R,
     ``binding`` (count,) kg its adhesion EPS mass; ``sphere_binding_mass`` (kg) the spheres'
     (NUFEB's AtomVecBio::init sets a rigid atom's outer mass to its mass). k_n N/m, k_e 1/s^2;
-    ``adhesion_reach`` (m): NUFEB's neighbour skin, beyond r + r_s of which no pair adheres
-    (infinity for no limit). The normal damping m_eff gamma_n v_n (< 1e-30 N at the seed's
+    ``adhesion_cutoff`` (2,) m: per species (HET, EPS), the centre distance beyond which no
+    sphere adheres (``scaffold_contact.adhesion_cutoffs``; infinity for no limit). The normal
+    damping m_eff gamma_n v_n (< 1e-30 N at the seed's
     gamma_n = 1e-5 1/s and the speed cap) is left out; like NUFEB's gran/hooke with friction 0,
     the law has no tangential part.
     """
@@ -120,7 +121,7 @@ def rigid_particle_scaffold_forces(
         r = radius[i]
         contact_reach = r + sphere_radius
         adhesion_from = outer_radius[i] + sphere_radius
-        adhesion_to = min(2.0 * adhesion_from, contact_reach + adhesion_reach)
+        adhesion_to = min(2.0 * adhesion_from, adhesion_cutoff[species[i]])
         reach = max(contact_reach, adhesion_to)
         if analytic:
             gap = _slab_gap(params, positions[i, 2])
@@ -184,8 +185,8 @@ def project_out_of_solid(
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def sphere_lattice_scaffold_forces(
-    positions, radius, outer_radius, binding, count, occupied, slab, box, periodic, sphere_radius, spacing,
-    sphere_binding_mass, contact_stiffness, adhesion_stiffness, adhesion_reach, forces,
+    positions, species, radius, outer_radius, binding, count, occupied, slab, box, periodic, sphere_radius, spacing,
+    sphere_binding_mass, contact_stiffness, adhesion_stiffness, adhesion_cutoff, forces,
 ):
     """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, sphere by sphere.
 
@@ -193,8 +194,9 @@ def sphere_lattice_scaffold_forces(
     ((i + 1/2) h, (j + 1/2) h, (k + 1/2) h), h = ``spacing`` (m), flagged in ``occupied``
     (n_x, n_y, n_z) bool (the points inside the solid). Each sphere within reach acts on a cell
     with NUFEB's pair laws, as in ``forces._pair_force``: contact k_n (r + r_s - d) on inner
-    radii, adhesion -(e + e_s) k_e (d - R - r_s) for R + r_s < d < min(2 (R + r_s), r + r_s +
-    ``adhesion_reach``), with ``sphere_binding_mass`` e_s (kg) and the cell's ``binding`` e (kg);
+    radii, adhesion -(e + e_s) k_e (d - R - r_s) for R + r_s < d < min(2 (R + r_s),
+    ``adhesion_cutoff[species]``), with ``sphere_binding_mass`` e_s (kg) and the cell's
+    ``binding`` e (kg);
     normal damping is left out as in :func:`rigid_particle_scaffold_forces`. ``slab`` (2,) m: the
     z range holding every occupied point's sphere (cells farther from it are skipped); x and y
     wrap where ``periodic``.
@@ -207,7 +209,7 @@ def sphere_lattice_scaffold_forces(
         r = radius[i]
         contact_reach = r + sphere_radius
         adhesion_from = outer_radius[i] + sphere_radius
-        adhesion_to = min(2.0 * adhesion_from, contact_reach + adhesion_reach)
+        adhesion_to = min(2.0 * adhesion_from, adhesion_cutoff[species[i]])
         reach = max(contact_reach, adhesion_to)
         if zi + reach <= slab[0] or zi - reach >= slab[1]:
             continue
