@@ -117,7 +117,12 @@ class InoculumSpec:
 
 @dataclass(frozen=True)
 class MechanicsParams:
-    """Forces (SPEC section 5). Stiffness in N/m, damping in 1/s, k_e in 1/s^2, drag in kg/s."""
+    """Forces (SPEC section 5). Stiffness in N/m, damping in 1/s, k_e in 1/s^2, drag in kg/s.
+
+    ``adhesion_limited_to_skin``: adhesion acts only on the pairs of NUFEB's epsadh list, within
+    maxrad_i + maxrad_j + ``neighbour_skin_m`` of each other per type pair, maxrad the types'
+    largest radii at the start (``Mechanics.adhesion_cutoffs``); false lifts that limit.
+    """
 
     contact_stiffness_n_m: float = 1e-4
     contact_damping_per_s: float = 1e-5

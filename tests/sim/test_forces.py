@@ -10,7 +10,7 @@ from porofilm.sim.kernels import neighbors
 
 
 def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_mass=(0.0, 0.0),
-          species=(0, 0), v=((0, 0, 0), (0, 0, 0)), adhesion_reach=0.5e-6, ke=1e8):
+          species=(0, 0), v=((0, 0, 0), (0, 0, 0)), adhesion_cutoff=None, ke=1e8):
     positions = np.array([[10e-6, 10e-6, 10e-6], [10e-6 + distance, 10e-6, 10e-6]])
     velocities = np.array(v, dtype=float)
     radius = np.array(r)
@@ -18,6 +18,8 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     mass = np.array(m)
     shell = np.array(eps_mass)
     spec = np.array(species, dtype=np.int8)
+    if adhesion_cutoff is None:  # NUFEB's epsadh list for a 1 um inoculum: 1.5 / 1.0 / none
+        adhesion_cutoff = np.array([[1.5e-6, 1.0e-6], [1.0e-6, 0.0]])
     offsets = np.array([0, 1, 1])
     indices = np.array([1], dtype=np.uint32)
     forces = np.zeros((2, 3))
@@ -25,9 +27,9 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     binding = np.zeros(2)
     fk.binding_masses(spec, mass, shell, 2, binding)
     # far from both walls and without drag: the pair alone
-    fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, 2,
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding, spec, offsets, indices, 2,
                        np.array([50e-6] * 3), np.array([True, True, False]), 3e-6, p.contact_stiffness_n_m,
-                       p.contact_damping_per_s, ke, adhesion_reach, p.wall_stiffness_n_m, p.wall_damping_per_s,
+                       p.contact_damping_per_s, ke, adhesion_cutoff, p.wall_stiffness_n_m, p.wall_damping_per_s,
                        p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf, p.anchor_stiffness, 0.0,
                        np.zeros((2, 2, 3)), forces, np.zeros((1, 2, 3)))
     return forces
@@ -53,28 +55,39 @@ def test_eps_adhesion_matches_formula_inside_range_only():
     r = (0.5e-6, 0.5e-6)
     R = (0.55e-6, 0.55e-6)
     shell = (2e-17, 3e-17)
-    d = 1.3e-6  # R_i + R_j = 1.1 um < d < 2.2 um and d < r_i + r_j + 0.5 um
+    d = 1.3e-6  # R_i + R_j = 1.1 um < d < 2.2 um and d < NUFEB's HET-HET list cutoff 1.5 um
     forces = _pair(d, r=r, R=R, eps_mass=shell)
     expected = (shell[0] + shell[1]) * 1e8 * (d - 1.1e-6)  # attraction: i pulled towards +x
     assert forces[0, 0] == pytest.approx(expected, rel=1e-12)
     assert forces[1, 0] == pytest.approx(-expected, rel=1e-12)
-    # beyond the neighbour skin (NUFEB mode) nothing acts, with an unlimited reach it does
+    # beyond the list cutoff (NUFEB mode) nothing acts, without the limit it does
     far = 1.6e-6
     assert np.all(_pair(far, r=r, R=R, eps_mass=shell) == 0)
-    unlimited = _pair(far, r=r, R=R, eps_mass=shell, adhesion_reach=np.inf)
+    unlimited = _pair(far, r=r, R=R, eps_mass=shell, adhesion_cutoff=np.ones((2, 2)))
     assert unlimited[0, 0] == pytest.approx((5e-17) * 1e8 * (far - 1.1e-6), rel=1e-12)
-    # an EPS particle binds with its own mass
-    eps_particle = _pair(d, r=r, R=R, m=(7.854e-17, 4e-17), eps_mass=(2e-17, 0.0), species=(0, 1))
+    # an EPS particle binds with its own mass, within the HET-EPS cutoff (1.0 um in NUFEB's list,
+    # so only without that limit at this distance)
+    eps_particle = _pair(d, r=r, R=R, m=(7.854e-17, 4e-17), eps_mass=(2e-17, 0.0), species=(0, 1),
+                         adhesion_cutoff=np.ones((2, 2)))
     assert eps_particle[0, 0] == pytest.approx((2e-17 + 4e-17) * 1e8 * (d - 1.1e-6), rel=1e-12)
+    assert np.all(_pair(d, r=r, R=R, m=(7.854e-17, 4e-17), eps_mass=(2e-17, 0.0), species=(0, 1)) == 0)
+
+
+def test_adhesion_cutoffs_are_nufebs_epsadh_list():
+    from porofilm.scenario import Scenario
+    from porofilm.sim.mechanics import Mechanics
+
+    cutoff = Mechanics.adhesion_cutoffs(Scenario())
+    assert cutoff == pytest.approx(np.array([[1.5e-6, 1.0e-6], [1.0e-6, 0.0]]))
 
 
 def _body_forces(positions, velocities, radius, outer, mass, binding, p, shear, forces, update_history=True):
     """Walls, anchoring and drag alone: particle_forces with an empty neighbour list."""
     n = positions.shape[0]
-    fk.particle_forces(positions, velocities, radius, outer, mass, binding, np.zeros(n + 1, dtype=np.int64),
-                       np.zeros(0, dtype=np.uint32), n, np.array([50e-6] * 3), np.array([True, True, False]),
-                       3e-6, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
-                       p.neighbour_skin_m, p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding, np.zeros(n, dtype=np.int8),
+                       np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.uint32), n, np.array([50e-6] * 3),
+                       np.array([True, True, False]), 3e-6, p.contact_stiffness_n_m, p.contact_damping_per_s,
+                       p.adhesion_stiffness_per_s2, np.ones((2, 2)), p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
                        p.wall_friction, 10.0, update_history, np.inf, p.anchor_stiffness, p.drag_kg_s, shear, forces,
                        np.zeros((1, n, 3)))
 
@@ -205,11 +218,13 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads,
     mass = 150.0 * 4 / 3 * np.pi * radius**3
     outer = 1.15 * radius
     binding = 30.0 * 4 / 3 * np.pi * (outer**3 - radius**3)
+    species = (rng.random(n) < 0.4).astype(np.int8)
+    adhesion_cutoff = np.array([[1.5e-6, 1.2e-6], [1.2e-6, 1.1e-6]])
     p = MechanicsParams(drag_kg_s=0.0, anchor_stiffness=0.0, wall_stiffness_n_m=0.0, wall_damping_per_s=0.0)
     forces = np.full((n, 3), np.nan)  # overwritten, not accumulated
-    fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n, box, periodic,
-                       cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
-                       p.neighbour_skin_m, 0.0, 0.0, 0.0, p.wall_friction, 10.0, True, np.inf, 0.0, 0.0,
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding, species, offsets, indices, n, box,
+                       periodic, cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
+                       adhesion_cutoff, 0.0, 0.0, 0.0, p.wall_friction, 10.0, True, np.inf, 0.0, 0.0,
                        np.zeros((n, 2, 3)), forces, np.full((threads - 1, n, 3), np.nan))
     # every pair within reach, directly (SPEC section 5)
     delta = _pair_deltas(positions, box, periodic)
@@ -221,7 +236,7 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads,
     vn = np.einsum("ijk,ijk->ij", velocities[:, None, :] - velocities[None, :, :], unit)
     m_eff = mass[:, None] * mass[None, :] / (mass[:, None] + mass[None, :])
     contact = np.where(d < radsum, p.contact_stiffness_n_m * (radsum - d) - m_eff * p.contact_damping_per_s * vn, 0.0)
-    adhesive = (d > outer_sum) & (d < 2 * outer_sum) & (d < radsum + p.neighbour_skin_m)
+    adhesive = (d > outer_sum) & (d < 2 * outer_sum) & (d < adhesion_cutoff[species[:, None], species[None, :]])
     adhesion = np.where(adhesive, -(binding[:, None] + binding[None, :]) * p.adhesion_stiffness_per_s2 * (d - outer_sum), 0.0)
     expected = ((contact + adhesion)[..., None] * unit).sum(axis=1)
     assert np.count_nonzero(contact) > n and np.count_nonzero(adhesion) > n

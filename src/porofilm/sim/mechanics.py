@@ -12,6 +12,11 @@ from porofilm.sim.kernels import neighbors
 from porofilm.sim.state import ParticleState
 
 
+def largest_radii_at_start(scenario: Scenario) -> tuple[float, float]:
+    """(HET, EPS) largest radius (m) when a run starts: its inoculum's cells, and no EPS."""
+    return 0.5 * scenario.cells.initial_diameter_m, 0.0
+
+
 class Mechanics:
     """Owns the cell list and the Verlet list; computes all forces into ``state.forces``.
 
@@ -36,7 +41,7 @@ class Mechanics:
         self.box = np.array(scenario.box.lengths, dtype=np.float64)
         self.periodic = np.array(scenario.box.periodic, dtype=np.bool_)
         self.scaffold_kernel = scaffold_kernel
-        self.adhesion_reach = params.neighbour_skin_m if params.adhesion_limited_to_skin else np.inf
+        self.adhesion_cutoff = self.adhesion_cutoffs(scenario)
         self.offsets = np.zeros(1, dtype=np.int64)
         self.indices = np.zeros(0, dtype=np.uint32)
         self.reference = np.zeros((0, 3))
@@ -48,6 +53,24 @@ class Mechanics:
         self.force_buffers = np.zeros((numba.get_num_threads() - 1, 0, 3))
         self.binding = np.zeros(0)
         self.list_builder = neighbors.NeighbourListBuilder()
+
+    @staticmethod
+    def adhesion_cutoffs(scenario: Scenario) -> np.ndarray:
+        """Centre distance (m) beyond which a pair does not adhere, per species pair (HET 0,
+        EPS 1): (2, 2).
+
+        NUFEB's fix epsadh takes its pairs from a half list whose cutoff is per type pair,
+        maxrad_i + maxrad_j + skin, with maxrad a type's largest radius when the run starts,
+        fixed for the run, and no skin where both are 0. An inoculum of cells of one diameter
+        and no EPS gives HET-HET 2 r_0 + skin, HET-EPS r_0 + skin, EPS-EPS none. Without the
+        limit (``adhesion_limited_to_skin`` false) every cutoff is 1 m.
+        """
+        params = scenario.mechanics
+        if not params.adhesion_limited_to_skin:
+            return np.ones((2, 2))
+        het, eps = largest_radii_at_start(scenario)
+        skin = params.neighbour_skin_m
+        return np.array([[2.0 * het + skin, het + eps + skin], [het + eps + skin, 2.0 * eps + skin if eps else 0.0]])
 
     def interaction_reach(self, state: ParticleState) -> float:
         """Beyond r_i + r_j, the largest centre distance at which a pair can interact (m)."""
@@ -121,9 +144,9 @@ class Mechanics:
         force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
         force_kernels.particle_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
-            self.binding, self.offsets, self.indices, n, self.box, self.periodic, self.list_cutoff,
+            self.binding, state.species, self.offsets, self.indices, n, self.box, self.periodic, self.list_cutoff,
             params.contact_stiffness_n_m, params.contact_damping_per_s, params.adhesion_stiffness_per_s2,
-            self.adhesion_reach, params.wall_stiffness_n_m, params.wall_damping_per_s,
+            self.adhesion_cutoff, params.wall_stiffness_n_m, params.wall_damping_per_s,
             params.wall_tangential_stiffness_n_m, params.wall_friction, self.scenario.integration.dt_s,
             update_history, self._travel_since_forces, params.anchor_stiffness, params.drag_kg_s,
             state.wall_shear, state.forces, self.force_buffers,

@@ -11,6 +11,7 @@ from porofilm.sim.kernels.scaffold import (
     scaffold_forces,
     sphere_lattice_scaffold_forces,
 )
+from porofilm.sim.mechanics import largest_radii_at_start
 from porofilm.sim.state import ParticleState
 
 
@@ -34,7 +35,7 @@ class ScaffoldContact:
         sphere_radius = 0.5 * self.spheres.particle_diameter_m
         if self.mechanics.adhesion_limited_to_skin:
             self.adhesion_cutoff = adhesion_cutoffs(
-                0.5 * scenario.cells.initial_diameter_m, 0.0, sphere_radius, self.mechanics.neighbour_skin_m
+                *largest_radii_at_start(scenario), sphere_radius, self.mechanics.neighbour_skin_m
             )
         else:
             self.adhesion_cutoff = np.full(2, np.inf)

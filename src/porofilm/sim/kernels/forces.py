@@ -114,14 +114,15 @@ def _wall_and_body_force(
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _pair_force(
-    dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass, binding,
-    contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+    dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass, binding, species,
+    contact_stiffness, contact_damping, adhesion_stiffness, cutoff_het, cutoff_eps,
 ):
     """Force on i from j (N), for x_i - x_j = (dx, dy, dz) m; see :func:`particle_forces`.
 
     Both laws are scaled by 1 / d and brought over the one denominator (m_i + m_j) d^2, so that
     a pair costs one square root and one division; they share the factor d (m_i + m_j), and the
-    law is selected by comparing d itself (no squared thresholds).
+    law is selected by comparing d itself (no squared thresholds). ``cutoff_het`` /
+    ``cutoff_eps``: i's adhesion cutoff (m) with a HET / an EPS partner.
     """
     dsq = dx * dx + dy * dy + dz * dz
     radsum = ri + radius[j]
@@ -134,7 +135,8 @@ def _pair_force(
     d_total = d * total
     contact = contact_stiffness * (radsum - d) * d_total - mi * contact_damping * mj * approach
     contact = contact if d < radsum else 0.0
-    adhesive = (d > outer_sum) & (d < min(2.0 * outer_sum, radsum + adhesion_reach))
+    adhesion_cutoff = cutoff_het + (cutoff_eps - cutoff_het) * species[j]
+    adhesive = (d > outer_sum) & (d < min(2.0 * outer_sum, adhesion_cutoff))
     adhesion = (ei + binding[j]) * adhesion_stiffness * (outer_sum - d) * d_total
     adhesion = adhesion if adhesive else 0.0
     scale = (contact + adhesion) / (total * dsq)
@@ -144,11 +146,13 @@ def _pair_force(
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _row_forces(
     fx, fy, fz, i, offsets, indices, xi, yi, zi, vxi, vyi, vzi, ri, outer_i, mi, ei, positions, velocities, radius,
-    outer_radius, mass, binding, length_x, length_y, wrap_x, wrap_y, contact_stiffness, contact_damping,
-    adhesion_stiffness, adhesion_reach, buffer,
+    outer_radius, mass, binding, species, length_x, length_y, wrap_x, wrap_y, contact_stiffness, contact_damping,
+    adhesion_stiffness, adhesion_cutoff, buffer,
 ):
     """(fx, fy, fz) N plus, in row order, the pair forces on i over its row of the list, adding
     -F to ``buffer[j]``; the minimum image only on the axes flagged ``wrap_x`` / ``wrap_y``."""
+    cutoff_het = adhesion_cutoff[species[i], 0]
+    cutoff_eps = adhesion_cutoff[species[i], 1]
     # unsigned q and j: no negative-index wraparound code in the hottest loop (1.2x)
     for q in range(np.uint64(offsets[i]), np.uint64(offsets[i + 1])):
         j = indices[q]
@@ -156,7 +160,7 @@ def _row_forces(
             minimum_image(xi - positions[j, 0], length_x, wrap_x),
             minimum_image(yi - positions[j, 1], length_y, wrap_y),
             zi - positions[j, 2], vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass,
-            binding, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+            binding, species, contact_stiffness, contact_damping, adhesion_stiffness, cutoff_het, cutoff_eps,
         )
         fx += gx
         fy += gy
@@ -169,8 +173,8 @@ def _row_forces(
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
 def particle_forces(
-    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
-    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+    positions, velocities, radius, outer_radius, mass, binding, species, offsets, indices, count, box, periodic,
+    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_cutoff,
     wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
     anchor_stiffness, drag, wall_shear, forces, buffers,
 ):
@@ -182,9 +186,11 @@ def particle_forces(
     F_i = (k_n delta - m_eff gamma_n v_n) n_ij, m_eff = m_i m_j / (m_i + m_j),
     v_n = (v_i - v_j) . n_ij, n_ij the unit vector from j to i.
     Adhesion (NUFEB fix epsadh, flag 1): for R_i + R_j < d < 2 (R_i + R_j) and
-    d < r_i + r_j + adhesion_reach, F_i = -(e_i + e_j) k_e (d - R_i - R_j) n_ij, with e the
-    binding EPS mass ``binding`` (count,) kg from :func:`binding_masses`. ``adhesion_reach`` is
-    NUFEB's neighbour skin (adhesion acts only on listed pairs); pass infinity to drop that limit.
+    d < ``adhesion_cutoff[species_i, species_j]`` (2, 2) m, F_i = -(e_i + e_j) k_e (d - R_i - R_j)
+    n_ij, with e the binding EPS mass ``binding`` (count,) kg from :func:`binding_masses` and
+    ``species`` (count,) 0 HET, 1 EPS. The cutoffs are those of NUFEB's epsadh list (see
+    ``Mechanics.adhesion_cutoffs``); pass a cutoff larger than any pair distance (finite) to drop
+    that limit.
     Units: k_n N/m, gamma_n 1/s, k_e 1/s^2.
     Both laws are evaluated for every listed pair and the one that applies is selected without
     a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at most one
@@ -233,8 +239,8 @@ def particle_forces(
             wrap_y = periodic_y and (yi < list_cutoff or yi > length_y - list_cutoff)
             fx, fy, fz = _row_forces(
                 fx, fy, fz, i, offsets, indices, xi, yi, zi, vxi, vyi, vzi, ri, outer_i, mi, ei, positions,
-                velocities, radius, outer_radius, mass, binding, length_x, length_y, wrap_x, wrap_y,
-                contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach, buffer,
+                velocities, radius, outer_radius, mass, binding, species, length_x, length_y, wrap_x, wrap_y,
+                contact_stiffness, contact_damping, adhesion_stiffness, adhesion_cutoff, buffer,
             )
             buffer[i, 0] += fx
             buffer[i, 1] += fy
