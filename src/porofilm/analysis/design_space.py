@@ -118,6 +118,51 @@ DEFAULT_TARGETS: dict[str, TargetRegion] = {
 }
 
 
+# The paper's box (SPEC section 8): the default scenario of every family.
+PAPER_BOX_M: tuple[float, float, float] = (50e-6, 50e-6, 50e-6)
+
+
+@dataclass(frozen=True)
+class TargetChoice:
+    """The target region a study is judged by, or None with ``reason`` saying why there is
+    none; ``basis`` says where the region comes from (a sentence)."""
+
+    region: TargetRegion | None
+    basis: str
+
+
+def target_on_box(family: str, box_m: tuple[float, float, float] | None,
+                  bounds: DesignBounds | None = None) -> TargetChoice:
+    """The family's default target region carried onto a study's box (lengths in m).
+
+    On the paper's box (or with the box unknown) it is the default region itself. On a box
+    of the paper's height with another side L_x it keeps the unit-cell pitch a = L_x / N_unit
+    and the size ratio D: N_unit scales by L_x / 50 um and the integers inside the scaled
+    range form the region. It is None where that leaves fewer than two N_unit values, or
+    where the height differs (the paper's region has no counterpart there)."""
+    base = default_target(family)
+    bounds = bounds or family_bounds(family)
+    if box_m is None:
+        return TargetChoice(base, "the paper's target region (the study's box is not recorded; "
+                                  "the paper's box is assumed)")
+    lx, _, lz = (float(v) for v in box_m)
+    px, _, pz = PAPER_BOX_M
+    if abs(lz - pz) > 1e-9 * pz:
+        return TargetChoice(None, f"the box is {lz * 1e6:g} um high, not the paper's {pz * 1e6:g} um, "
+                                  "so the paper's target region has no counterpart on it")
+    if abs(lx - px) <= 1e-9 * px:
+        return TargetChoice(base, "the paper's target region (the study ran on the paper's box)")
+    scale = lx / px
+    n_lo = max(int(np.ceil(base.n_lo * scale - 1e-9)), int(bounds.n_min))
+    n_hi = min(int(np.floor(base.n_hi * scale + 1e-9)), int(bounds.n_max))
+    where = (f"the paper's N_unit {base.n_lo:g}-{base.n_hi:g} on its {px * 1e6:g} um box at the same "
+             f"unit-cell pitch on this {lx * 1e6:g} um box (N_unit x {scale:g})")
+    if n_hi <= n_lo:
+        return TargetChoice(None, f"{where} leaves fewer than two N_unit values, so there is no "
+                                  "target region")
+    return TargetChoice(TargetRegion(n_lo, n_hi, base.d_lo, base.d_hi), where)
+
+
 def default_target(family: str) -> TargetRegion:
     """The default target region of a family (SPEC section 9; membrane: see DEFAULT_TARGETS)."""
     check_choice("family", family, FAMILIES)

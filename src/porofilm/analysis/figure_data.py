@@ -15,7 +15,12 @@ import numpy as np
 
 from porofilm.analysis.design_space import DesignBounds, TargetRegion
 from porofilm.analysis.runs import RunOutput, particles_against_step, z_slice_counts
-from porofilm.analysis.statistics import replicate_summary, sampling_batches
+from porofilm.analysis.statistics import (
+    design_runs,
+    difference_interval,
+    replicate_summary,
+    sampling_batches,
+)
 from porofilm.analysis.surface import DesignSurface, FittedSurface
 from porofilm.analysis.trace import StudyTrace
 from porofilm.validation import check_int_range
@@ -23,8 +28,11 @@ from porofilm.validation import check_int_range
 
 @dataclass(frozen=True)
 class DesignSpaceData:
-    """Figure 1. normalized_mean: shape (n_n, n_d), posterior mean / mean sampled objective
-    on surface.n_values x surface.d_values; batches: (label, n_unit (m,), d_bar (m,))."""
+    """Figure 1. normalized_mean: shape (n_n, n_d), posterior mean / normalizer on
+    surface.n_values x surface.d_values (normalizer: the mean sampled objective of a family
+    study, as the paper's map; 1 otherwise); batches: (label, n_unit (m,), d_bar (m,));
+    zoom: the window of panel (b), ((n_lo, n_hi), (d_lo, d_hi), title); maximize: the
+    study's direction."""
 
     study: str
     surface: DesignSurface
@@ -32,23 +40,48 @@ class DesignSpaceData:
     best_objective: float
     normalized_mean: np.ndarray
     batches: tuple[tuple[str, np.ndarray, np.ndarray], ...]
-    target: TargetRegion
+    target: TargetRegion | None
     bounds: DesignBounds
+    zoom: tuple
+    normalizer: float = 1.0
+    maximize: bool = True
 
 
-def design_space_data(trace: StudyTrace, surface: FittedSurface, target: TargetRegion,
+def zoom_window(trace: StudyTrace, target: TargetRegion | None,
+                last: tuple[np.ndarray, np.ndarray]) -> tuple:
+    """Panel (b) of figure 1: the target region when a sampled design lies in it, else the
+    designs of the last batch (padded by one N_unit and a tenth of the D range, within the
+    bounds). Returns ((n_lo, n_hi), (d_lo, d_hi), title)."""
+    b = trace.bounds
+    if target is not None and np.any(target.contains(trace.n_unit, trace.d_bar)):
+        n_range = (max(target.n_lo, b.n_min) - 0.5, min(target.n_hi, b.n_max) + 0.5)
+        d_range = (max(target.d_lo, b.d_min), min(target.d_hi, b.d_max))
+        return n_range, d_range, "(b) target design region"
+    n, d = last
+    pad = 0.1 * b.d_span
+    n_range = (max(float(n.min()) - 1, b.n_min) - 0.5, min(float(n.max()) + 1, b.n_max) + 0.5)
+    d_range = (max(float(d.min()) - pad, b.d_min), min(float(d.max()) + pad, b.d_max))
+    title = "(b) around the last trials"
+    if target is not None:
+        title += " (none in the target region)"
+    return n_range, d_range, title
+
+
+def design_space_data(trace: StudyTrace, surface: FittedSurface, target: TargetRegion | None,
                       d_points: int = 141) -> DesignSpaceData:
-    """Posterior mean normalized by the mean sampled objective (as the paper's map) and the
-    sampled designs split into batches (statistics.sampling_batches)."""
+    """Posterior mean (normalized by the mean sampled objective for a family study with a
+    positive mean) and the sampled designs split into batches (statistics.sampling_batches)."""
     grid = surface.on_grid(d_points)
     mean_objective = float(np.mean(trace.objective))
+    normalizer = mean_objective if trace.is_family_study and mean_objective > 0 else 1.0
     batches = []
     for start, stop in sampling_batches(trace.size):
-        label = f"trials {start + 1}-{stop}"
-        batches.append((label, trace.n_unit[start:stop], trace.d_bar[start:stop]))
+        if stop > start:
+            batches.append((f"trials {start + 1}-{stop}", trace.n_unit[start:stop], trace.d_bar[start:stop]))
     best_objective = float(trace.objective[trace.best_index()])
-    return DesignSpaceData(trace.name, grid, mean_objective, best_objective, grid.mean / mean_objective,
-                           tuple(batches), target, trace.bounds)
+    zoom = zoom_window(trace, target, batches[-1][1:])
+    return DesignSpaceData(trace.name, grid, mean_objective, best_objective, grid.mean / normalizer,
+                           tuple(batches), target, trace.bounds, zoom, normalizer, trace.maximize)
 
 
 @dataclass(frozen=True)
@@ -79,9 +112,10 @@ def sampling_density(trace: StudyTrace, bins: int = 20) -> DensityData:
     return DensityData(trace.name, n_edges, d_edges, 100.0 * counts / max(trace.size, 1))
 
 
-def objective_histories(traces: list[StudyTrace]) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """Figure 3a. (study, iteration 1..n (n,), objective (n,)) per study."""
-    return [(t.name, np.arange(1, t.size + 1), t.objective) for t in traces]
+def objective_histories(traces: list[StudyTrace]) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
+    """Figure 3a. (study, iteration 1..n (n,), objective (n,), best so far in the study's
+    direction (n,)) per study."""
+    return [(t.name, np.arange(1, t.size + 1), t.objective, t.running_best()) for t in traces]
 
 
 def objectives_by_acquisition(traces: list[StudyTrace]) -> dict[str, np.ndarray]:
@@ -143,13 +177,15 @@ def characterization_data(sweep_trace: StudyTrace, surface: FittedSurface | None
 
 def best_designs_table(traces: list[StudyTrace], reference_runs: list[RunOutput],
                        reference_traces: list[StudyTrace] = ()) -> dict:
-    """Figure 6 / Table 1. Per family the best sampled design over all its studies, with
-    every run of that same design (replicates: seeds, mean, spread), against unconfined
-    growth (reference runs' n_bio and unconfined studies' objectives). improvement_percent
-    compares the best design's mean with the unconfined mean."""
+    """Figure 6 / Table 1. Per scaffold family the best sampled design over all its studies
+    (in the studies' direction), with every run of that same design (replicates: seeds, mean,
+    spread), against unconfined growth (reference runs' n_bio and unconfined studies'
+    objectives). improvement_percent compares the best design's mean with the unconfined mean
+    (None when that mean is 0); difference: the difference of means with its 95 % interval
+    (statistics.difference_interval). Test-function studies have no row."""
     by_family: dict[str, list[StudyTrace]] = defaultdict(list)
     for t in traces:
-        if t.has_design:
+        if t.has_design and t.is_family_study:
             by_family[t.family].append(t)
     unconfined_values = [float(r.summary["n_bio"]) for r in reference_runs if "n_bio" in r.summary]
     unconfined_seeds = [r.summary.get("seed") for r in reference_runs if "n_bio" in r.summary]
@@ -159,24 +195,20 @@ def best_designs_table(traces: list[StudyTrace], reference_runs: list[RunOutput]
     unconfined = replicate_summary(unconfined_values, unconfined_seeds) if unconfined_values else None
     rows = []
     for family, studies in sorted(by_family.items()):
-        best_value, best_n, best_d = -np.inf, None, None
+        best = None
         for t in studies:
             i = t.best_index()
-            if t.objective[i] > best_value:
-                best_value, best_n, best_d = float(t.objective[i]), float(t.n_unit[i]), float(t.d_bar[i])
-        values, seeds = [], []
-        for t in studies:
-            same = (t.n_unit == best_n) & np.isclose(t.d_bar, best_d, rtol=0, atol=1e-9)
-            for k in np.flatnonzero(same):
-                seed = t.seeds[k] if t.seeds else None
-                if seed is not None and seed in seeds:
-                    continue  # the same design and seed in two studies is one run, not two
-                values.append(float(t.objective[k]))
-                seeds.append(seed)
+            value = float(t.objective[i])
+            if best is None or (value > best[0] if t.maximize else value < best[0]):
+                best = (value, float(t.n_unit[i]), float(t.d_bar[i]))
+        best_value, best_n, best_d = best
+        values, seeds = design_runs(studies, best_n, best_d)
         row = {"family": family, "n_unit": int(best_n), "d_bar": best_d, "best": best_value,
                **{f"replicates_{k}": v for k, v in replicate_summary(values, seeds).items()}}
         if unconfined is not None:
-            row["improvement_percent"] = (row["replicates_mean"] / unconfined["mean"] - 1) * 100
+            row["improvement_percent"] = (
+                (row["replicates_mean"] / unconfined["mean"] - 1) * 100 if unconfined["mean"] != 0 else None)
+            row["difference"] = difference_interval(values, unconfined_values)
         rows.append(row)
     return {"rows": rows, "unconfined": unconfined}
 

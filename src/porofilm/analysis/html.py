@@ -7,6 +7,8 @@ import base64
 from html import escape
 from pathlib import Path
 
+from porofilm.analysis.findings import format_number
+
 SECTIONS = (
     ("design", "Design space"),
     ("history", "Sampling history"),
@@ -26,6 +28,8 @@ figure { margin: 1.2em 0 2em; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: 0.9em; color: #333; }
 .gallery figure { display: inline-block; max-width: 48%; margin: 0.3em; }
+section ul { padding-left: 1.2em; }
+.note { font-size: 0.9em; color: #333; }
 """
 
 # Sets data-images on <body> once every image has loaded, e.g. "ok 7/7"; a headless
@@ -41,21 +45,11 @@ window.addEventListener('load', function () {
 
 
 def _fmt(value, digits: int = 4) -> str:
-    if value is None:
-        return "–"
-    if isinstance(value, bool):
-        return str(value)
-    if isinstance(value, int):
-        return f"{value:,}"
-    if isinstance(value, float):
-        if value != 0 and (abs(value) >= 1e6 or abs(value) < 1e-3):
-            return f"{value:.{digits - 1}e}"
-        if abs(value) >= 1000:
-            return f"{value:,.1f}"
-        return f"{value:.{digits + 1}g}"
     if isinstance(value, list):
         return ", ".join(_fmt(v, digits) for v in value)
-    return escape(str(value))
+    if isinstance(value, str):
+        return escape(value)
+    return escape(format_number(value, digits))
 
 
 def _table(headers: list[str], rows: list[list]) -> str:
@@ -77,32 +71,42 @@ def _img(path: Path, alt: str, scale: float = 0.5) -> str:
 def _study_tables(stats: dict) -> str:
     parts = []
     rows = []
+    run_studies = stats.get("run", {}).get("studies", {})
     for name, s in stats["studies"].items():
         best = s.get("best_trial", {})
         post = s.get("best_posterior_mean", {})
-        rows.append([name, s["family"], s["acquisition"], s["n_complete"], s["n_failed"], s["mean"],
-                     s["variance"], best.get("objective"), best.get("n_unit"), best.get("d_bar"),
-                     post.get("value"), post.get("n_unit"), post.get("d_bar")])
+        objective = run_studies.get(name, {}).get("objective", {}).get("name", "objective")
+        rows.append([name, s["family"], objective, s["direction"], s["acquisition"], s["n_complete"],
+                     s["n_failed"], s["mean"], s["variance"], best.get("objective"), best.get("n_unit"),
+                     best.get("d_bar"), post.get("value"), post.get("n_unit"), post.get("d_bar")])
     if rows:
         parts.append("<h3>Studies</h3>" + _table(
-            ["study", "family", "acquisition", "complete", "failed", "mean N_bio",
-             "variance (ddof 1)", "best N_bio", "best N_unit", "best D", "best GP mean",
-             "at N_unit", "at D"], rows))
+            ["study", "family", "objective", "direction", "acquisition", "complete", "failed", "mean",
+             "variance (ddof 1)", "best", "best n_unit", "best d_bar", "best GP mean",
+             "at n_unit", "at d_bar"], rows))
     grid_rows = [[n, s["max_posterior_mean_grid"]["value"], s["max_posterior_mean_grid"]["n_unit"],
                   s["max_posterior_mean_grid"]["d_bar"]]
                  for n, s in stats["studies"].items() if "max_posterior_mean_grid" in s]
     if grid_rows:
-        parts.append("<p>Highest GP posterior mean over the whole grid (may overshoot next to "
-                     "cliffs in the sampled objective):</p>"
-                     + _table(["study", "GP mean", "N_unit", "D"], grid_rows))
+        parts.append("<p>Best GP posterior mean over the whole grid (highest, or lowest for a study "
+                     "that minimizes; may overshoot next to cliffs in the sampled objective):</p>"
+                     + _table(["study", "GP mean", "n_unit", "d_bar"], grid_rows))
     target_rows = [[n, s["target_region"]["n_unit"], s["target_region"]["d_bar"],
                     s["target_region"]["window"], s["target_region"]["observed"],
                     s["target_region"]["expected_uniform"], s["target_region"]["improvement_percent"]]
                    for n, s in stats["studies"].items() if "target_region" in s]
+    notes = [f"{n}: {s['target_region']['note']}." for n, s in stats["studies"].items()
+             if s.get("target_region", {}).get("note")]
+    notes += [f"{n}: no target-region comparison; {s['target_region_note']}." for n, s in stats["studies"].items()
+              if s.get("target_region_note")]
+    bases = [f"{n}: {s['target_region']['basis']}." for n, s in stats["studies"].items() if "target_region" in s]
+    if target_rows or notes:
+        parts.append("<h3>Target-region efficiency</h3>")
     if target_rows:
-        parts.append("<h3>Target-region efficiency</h3>" + _table(
-            ["study", "N_unit range", "D range", "last samples", "in region",
-             "uniform expectation", "improvement (%)"], target_rows))
+        parts.append(_table(["study", "n_unit range", "d_bar range", "last samples", "in region",
+                             "uniform expectation", "change (%)"], target_rows)
+                     + "".join(f"<p class='note'>Target region of {escape(b)}</p>" for b in bases))
+    parts.extend(f"<p class='note'>{escape(n)}</p>" for n in notes)
     if stats["comparisons"]:
         parts.append("<h3>Studies compared</h3>" + _table(
             ["study", "against", "variance higher (%)", "mean higher (%)", "best higher (%)"],
@@ -122,7 +126,7 @@ def _best_table(stats: dict) -> str:
                      unconfined["n"], unconfined["seeds"], None])
     if not rows:
         return ""
-    return _table(["family", "N_unit", "D", "best N_bio", "mean", "std", "runs", "seeds",
+    return _table(["family", "n_unit", "d_bar", "best N_bio", "mean", "std", "runs", "seeds",
                    "vs unconfined (%)"], rows)
 
 
@@ -142,11 +146,23 @@ def _runs_table(stats: dict) -> str:
     return _table(["run", "N_bio", "total particles at end", "steps", "wall time (s)"], rows)
 
 
+def _block(block_id: str, title: str, lines: list[str]) -> str:
+    items = "".join(f"<li>{escape(line)}</li>" for line in lines)
+    return f"<section id='{block_id}'><h2>{escape(title)}</h2><ul>{items}</ul></section>"
+
+
 def write_index(out: Path, stats: dict, figures: list[dict], run_images: list[dict]) -> Path:
-    """Write out/index.html; figures: dicts with id, title, caption, section, png, pdf."""
+    """Write out/index.html; figures: dicts with id, title, caption, section, png, pdf. The
+    page opens with the "What was run" and "What it found" blocks (stats["run"]["text"] and
+    stats["findings"]["text"])."""
     body = ["<h1>porofilm study report</h1>",
             "<p>Every number on this page is in <a href='stats.json'>stats.json</a>; every figure "
-            "is also available as PNG and PDF.</p>", _study_tables(stats)]
+            "is also available as PNG and PDF.</p>"]
+    if "run" in stats:
+        body.append(_block("what-was-run", "What was run", stats["run"]["text"]))
+    if "findings" in stats:
+        body.append(_block("what-it-found", "What it found", stats["findings"]["text"]))
+    body.append(_study_tables(stats))
     extra = {"characterization": _characterization_table(stats), "best": _best_table(stats),
              "runs": _runs_table(stats)}
     for key, title in SECTIONS:

@@ -3,7 +3,8 @@
 Layout: ``summary.json`` (n_het, n_eps, n_bio, steps, seed, wall_s, family, n_unit, d_bar,
 ...), ``timeseries.csv`` (one row per biology step: step, time_s, n_het, n_eps, mass_het,
 mass_eps, mean_s, mean_o2, n_objective), ``zprofile.csv`` (step, z_lo_m, z_hi_m, n_het,
-n_eps, n_total; 100 rows per recorded step) and optional ``render_step<STEP>.png`` and
+n_eps, n_total; 100 rows per recorded step), ``checkpoint.h5`` (its attribute ``scenario``
+holds the run's scenario as JSON, lengths in m) and optional ``render_step<STEP>.png`` and
 ``slice_step<STEP>.png``.
 """
 
@@ -30,6 +31,7 @@ class RunOutput:
     timeseries: column name -> array of shape (n_bio_steps,).
     zprofile: column name -> array of shape (100 * n_recorded_steps,), or None.
     images: (kind, step, path) of the renders and slice views, sorted by step.
+    scenario: the run's scenario as stored in checkpoint.h5 (lengths in m), or None.
     """
 
     path: Path
@@ -37,6 +39,7 @@ class RunOutput:
     timeseries: dict[str, np.ndarray] | None
     zprofile: dict[str, np.ndarray] | None
     images: tuple[tuple[str, int, Path], ...]
+    scenario: dict | None = None
 
     @property
     def label(self) -> str:
@@ -59,6 +62,28 @@ def _read_table(path: Path) -> dict[str, np.ndarray] | None:
         raise InputError("run table", str(path), f"must hold numbers only ({error})") from None
 
 
+def read_scenario(path: Path | str) -> dict | None:
+    """The scenario of the run in directory ``path`` (the JSON in checkpoint.h5's attribute
+    ``scenario``, lengths in m), or None when there is no readable checkpoint."""
+    checkpoint = Path(path) / "checkpoint.h5"
+    if not checkpoint.is_file():
+        return None
+    import h5py
+
+    try:
+        with h5py.File(checkpoint, "r") as handle:
+            text = handle.attrs.get("scenario")
+    except OSError:
+        return None
+    if text is None:
+        return None
+    try:
+        scenario = json.loads(text if isinstance(text, str) else bytes(text).decode())
+    except (ValueError, TypeError):
+        return None
+    return scenario if isinstance(scenario, dict) else None
+
+
 def read_run(path: Path | str) -> RunOutput:
     """Read a run directory; summary.json is required, the rest optional."""
     path = Path(path)
@@ -73,7 +98,7 @@ def read_run(path: Path | str) -> RunOutput:
             images.append((match.group(1), int(match.group(2)), item))
     images.sort(key=lambda entry: (entry[1], entry[0]))
     return RunOutput(path, summary, _read_table(path / "timeseries.csv"),
-                     _read_table(path / "zprofile.csv"), tuple(images))
+                     _read_table(path / "zprofile.csv"), tuple(images), read_scenario(path))
 
 
 def particles_against_step(run: RunOutput) -> tuple[np.ndarray, np.ndarray]:

@@ -87,13 +87,18 @@ def sample_statistics(trace: StudyTrace) -> dict:
 
 def compare_studies(a: dict, b: dict) -> dict:
     """Relative differences of ``b`` against ``a`` (sample statistics dicts), in percent, as
-    the paper reports them (e.g. "UCB's variance is 32.08 % higher than EI's")."""
+    the paper reports them (e.g. "UCB's variance is 32.08 % higher than EI's"); "best" is
+    each study's best trial in its direction. None where a study has too few trials."""
+    def diff(key_b, key_a):
+        return None if key_b is None or key_a is None else relative_difference_percent(key_b, key_a)
+
     return {
         "study": b["name"],
         "reference": a["name"],
-        "variance_higher_percent": relative_difference_percent(b["variance"], a["variance"]),
-        "mean_higher_percent": relative_difference_percent(b["mean"], a["mean"]),
-        "best_higher_percent": relative_difference_percent(b["max"], a["max"]),
+        "variance_higher_percent": diff(b["variance"], a["variance"]),
+        "mean_higher_percent": diff(b["mean"], a["mean"]),
+        "best_higher_percent": diff(b.get("best_trial", {}).get("objective"),
+                                    a.get("best_trial", {}).get("objective")),
     }
 
 
@@ -117,6 +122,47 @@ def replicate_summary(values: list[float], seeds: list) -> dict:
         "seeds": list(seeds),
         "values": [float(v) for v in arr],
     }
+
+
+def design_runs(traces: list[StudyTrace], n_unit: float, d_bar: float) -> tuple[list[float], list]:
+    """(objectives, seeds) of every run of the design (n_unit, d_bar) in ``traces``; a run
+    that two studies share (same design and seed) counts once."""
+    values, seeds = [], []
+    for t in traces:
+        same = (t.n_unit == n_unit) & np.isclose(t.d_bar, d_bar, rtol=0, atol=1e-9)
+        for k in np.flatnonzero(same):
+            seed = t.seeds[k] if t.seeds else None
+            if seed is not None and seed in seeds:
+                continue
+            values.append(float(t.objective[k]))
+            seeds.append(seed)
+    return values, seeds
+
+
+def difference_interval(values: list[float], reference: list[float], level: float = 0.95) -> dict:
+    """Difference of means ``mean(values) - mean(reference)`` with Welch's ``level``
+    confidence interval (unequal variances, Welch-Satterthwaite degrees of freedom).
+    The interval is None, with ``note`` saying why, unless both sides have two runs or more;
+    with no spread on either side it is the difference itself."""
+    from scipy.stats import t as student_t
+
+    a = np.asarray(values, dtype=float)
+    b = np.asarray(reference, dtype=float)
+    out = {"difference": float(a.mean() - b.mean()), "level": level, "ci": None, "dof": None, "note": None}
+    if a.size < 2 or b.size < 2:
+        out["note"] = (f"no confidence interval: {a.size} run(s) of the design and {b.size} of the "
+                       "reference; an interval needs at least two of each")
+        return out
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    if va + vb == 0:
+        out["ci"] = [out["difference"], out["difference"]]
+        out["note"] = "every run on each side gave the same value"
+        return out
+    dof = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
+    half = float(student_t.ppf(0.5 + level / 2, dof)) * float(np.sqrt(va + vb))
+    out["ci"] = [out["difference"] - half, out["difference"] + half]
+    out["dof"] = float(dof)
+    return out
 
 
 def _number(value: float):

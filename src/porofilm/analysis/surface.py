@@ -10,8 +10,8 @@ The posterior mean is evaluated on every integer n_unit and a fine d_bar grid.
 
 The sampled objectives hold cliffs (e.g. spheres at n_unit 15, d_bar 1.2 close the pores:
 N_bio 1860 beside ~30000), and a smooth GP overshoots next to them. The report therefore
-gives two incumbents: the highest posterior mean at a *sampled* design (robust) and the
-highest over the whole grid.
+gives two incumbents: the best posterior mean at a *sampled* design (robust) and the
+best over the whole grid (highest, or lowest for a study that minimizes).
 """
 
 from __future__ import annotations
@@ -41,9 +41,11 @@ class DesignSurface:
     mean: np.ndarray
     std: np.ndarray
 
-    def best(self) -> tuple[float, float, float]:
-        """(best mean, n_unit, d_bar) over the grid, maximizing."""
-        i, j = np.unravel_index(int(np.argmax(self.mean)), self.mean.shape)
+    def best(self, maximize: bool = True) -> tuple[float, float, float]:
+        """(best mean, n_unit, d_bar) over the grid: the highest mean, or the lowest when
+        ``maximize`` is False."""
+        flat = int(np.argmax(self.mean)) if maximize else int(np.argmin(self.mean))
+        i, j = np.unravel_index(flat, self.mean.shape)
         return float(self.mean[i, j]), float(self.n_values[i]), float(self.d_values[j])
 
 
@@ -75,10 +77,12 @@ class FittedSurface:
         return DesignSurface(n_values, d_values, mean.reshape(nn.shape), std.reshape(nn.shape))
 
 
-def best_sampled_mean(surface: FittedSurface, n_unit: np.ndarray, d_bar: np.ndarray) -> tuple[float, int]:
-    """(highest posterior mean at the sampled designs, its index into the samples)."""
+def best_sampled_mean(surface: FittedSurface, n_unit: np.ndarray, d_bar: np.ndarray,
+                      maximize: bool = True) -> tuple[float, int]:
+    """(best posterior mean at the sampled designs, its index into the samples): the
+    highest, or the lowest when ``maximize`` is False."""
     mean, _ = surface.predict(n_unit, d_bar)
-    index = int(np.argmax(mean))
+    index = int(np.argmax(mean)) if maximize else int(np.argmin(mean))
     return float(mean[index]), index
 
 

@@ -1,9 +1,11 @@
 """A design study as plain arrays: read from an Optuna storage or an imported CSV trace.
 
 The study format (written by ``porofilm optimize``) keeps in the study's user attributes
-``family``, ``acquisition``, ``seed``, ``steps``, ``direction`` and ``objective_kind``; each
-trial has the parameters ``n_unit`` (int) and ``d_bar`` (float), the objective as its value
-and user attributes such as ``seed`` and ``run_dir``. Characterization studies carry
+``family``, ``acquisition``, ``seed``, ``steps``, ``direction``, ``objective_kind`` ("family"
+for a scaffold family's simulated N_bio, "test" for a built-in test function, "custom") and
+``parameters`` (the design variables' names, comma separated); each trial has the parameters
+(``n_unit`` (int) and ``d_bar`` (float) for the families), the objective as its value and
+user attributes such as ``seed`` and ``run_dir``. Characterization studies carry
 ``kind = "characterization"`` with ``fixed`` and ``sweep``.
 """
 
@@ -36,6 +38,10 @@ class StudyTrace:
     d_bar: shape (n,), dimensionless size.
     seeds, run_dirs, trial_numbers: per completed trial (None where unknown).
     n_failed: trials in state FAIL (not in the arrays).
+    objective_kind: "family" (a scaffold family's N_bio), "test" (a built-in test function)
+    or "custom"; parameters: the design variables' names; parameter_bounds: name ->
+    (low, high, integer) of each variable where known; params: each completed trial's
+    parameters (empty for imported traces, whose designs are n_unit and d_bar).
     """
 
     name: str
@@ -55,6 +61,10 @@ class StudyTrace:
     run_dirs: tuple[str | None, ...] = ()
     trial_numbers: tuple[int, ...] = ()
     attrs: dict = field(default_factory=dict)
+    objective_kind: str = "family"
+    parameters: tuple[str, ...] = ("n_unit", "d_bar")
+    parameter_bounds: dict = field(default_factory=dict)
+    params: tuple[dict, ...] = ()
 
     def __post_init__(self) -> None:
         check_choice(f"{self.name}.direction", self.direction, ("maximize", "minimize"))
@@ -72,11 +82,32 @@ class StudyTrace:
         """True when the trials are designs (n_unit, d_bar) with known bounds."""
         return self.bounds is not None and self.size > 0
 
+    @property
+    def is_family_study(self) -> bool:
+        """True for a scaffold family's study, whose objective is N_bio (particles)."""
+        return self.objective_kind == "family" and self.family in FAMILIES
+
+    @property
+    def maximize(self) -> bool:
+        return self.direction == "maximize"
+
+    def running_best(self) -> np.ndarray:
+        """Shape (n,): the best objective among trials 1..i, in the study's direction."""
+        if self.size == 0:
+            return np.array([], dtype=float)
+        return np.maximum.accumulate(self.objective) if self.maximize else np.minimum.accumulate(self.objective)
+
+    def design_of(self, index: int) -> dict:
+        """The parameters of completed trial ``index``."""
+        if self.params:
+            return dict(self.params[index])
+        return {"n_unit": int(self.n_unit[index]), "d_bar": float(self.d_bar[index])}
+
     def best_index(self) -> int:
         """Index of the best completed trial (the first one on ties)."""
         if self.size == 0:
             raise InputError(f"{self.name}.trials", 0, "must hold at least one completed trial")
-        values = self.objective if self.direction == "maximize" else -self.objective
+        values = self.objective if self.maximize else -self.objective
         return int(np.argmax(values))
 
 
@@ -118,7 +149,25 @@ def load_trace_csv(path: Path | str, family: str, *, name: str | None = None,
         seeds=(None,) * len(rows),
         run_dirs=(None,) * len(rows),
         trial_numbers=tuple(range(len(rows))),
+        kind="imported",
+        parameter_bounds=_family_parameter_bounds(bounds),
     )
+
+
+def _family_parameter_bounds(bounds: DesignBounds) -> dict:
+    return {"n_unit": (bounds.n_min, bounds.n_max, True), "d_bar": (bounds.d_min, bounds.d_max, False)}
+
+
+def _parameter_bounds(study) -> dict:
+    """name -> (low, high, integer) from the first trial that carries each distribution."""
+    from optuna.distributions import IntDistribution
+
+    found = {}
+    for trial in study.get_trials(deepcopy=False):
+        for name, dist in trial.distributions.items():
+            if name not in found and hasattr(dist, "low"):
+                found[name] = (float(dist.low), float(dist.high), isinstance(dist, IntDistribution))
+    return found
 
 
 def _bounds_from_distributions(study, family: str) -> DesignBounds | None:
@@ -142,6 +191,10 @@ def load_study(storage: str, study_name: str) -> StudyTrace:
         raise InputError("study_name", study_name, f"must name a study in {storage}") from None
     attrs = dict(study.user_attrs)
     family = str(attrs.get("family", "unknown"))
+    objective_kind = str(attrs.get("objective_kind") or ("family" if family in FAMILIES else "custom"))
+    parameter_bounds = _parameter_bounds(study)
+    named = [p for p in str(attrs.get("parameters") or "").split(",") if p]
+    parameters = tuple(named or parameter_bounds)
     bounds = _bounds_from_distributions(study, family)
     direction = attrs.get("direction") or (
         "minimize" if study.direction == optuna.study.StudyDirection.MINIMIZE else "maximize"
@@ -175,6 +228,10 @@ def load_study(storage: str, study_name: str) -> StudyTrace:
         run_dirs=tuple(t.user_attrs.get("run_dir") for t in complete),
         trial_numbers=tuple(t.number for t in complete),
         attrs=attrs,
+        objective_kind=objective_kind,
+        parameters=parameters,
+        parameter_bounds=parameter_bounds,
+        params=tuple(dict(t.params) for t in complete),
     )
 
 
