@@ -73,3 +73,82 @@ def write_run(path: Path, *, family: str = "lattice", n_unit: int | None = 4,
         for kind in ("render", "slice"):
             Image.new("RGB", (40, 30), (30, 90, 160)).save(path / f"{kind}_step15000.png")
     return path
+
+
+def scenario_mapping(*, seed: int, family: str = "membrane", n_unit: int | None = 4, d_bar: float | None = 0.3,
+                     box_m=(20e-6, 20e-6, 50e-6), steps: int = 12000, mode: str = "nufeb",
+                     contact: str = "nufeb") -> dict:
+    """The parts of a stored scenario (checkpoint.h5's JSON) that the report reads."""
+    return {
+        "name": "quick", "steps": steps, "seed": seed,
+        "box": {"lx_m": box_m[0], "ly_m": box_m[1], "lz_m": box_m[2], "periodic_x": True, "periodic_y": True},
+        "regions": {"initial_z_m": [0.0, 12.5e-6], "material_z_m": [12.5e-6, 37.5e-6],
+                    "objective_z_m": [37.5e-6, box_m[2]]},
+        "inoculum": {"count": 160, "region_z_m": [0.0, 12.5e-6], "cells": []},
+        "integration": {"dt_s": 10.0, "biology_every": 100},
+        "nutrients": {"mode": mode},
+        "scaffold": {"family": family, "n_unit": n_unit, "d_bar": d_bar, "contact": contact},
+    }
+
+
+def write_checkpoint_scenario(path: Path, scenario: dict) -> None:
+    """A checkpoint.h5 that holds only the scenario attribute (as the simulator writes it)."""
+    import h5py
+
+    path.mkdir(parents=True, exist_ok=True)
+    with h5py.File(path / "checkpoint.h5", "w") as handle:
+        handle.attrs["scenario"] = json.dumps(scenario)
+
+
+def add_study_with_runs(storage: str, root: Path, name: str, trials: list[tuple[int, float, float, int]], *,
+                        family: str = "membrane", acquisition: str = "logei", box_m=(20e-6, 20e-6, 50e-6),
+                        steps: int = 12000):
+    """A family study whose trials (n_unit, d_bar, N_bio, seed) each name a run directory
+    holding summary.json and a checkpoint.h5 with the scenario; steps is left unset in the
+    study's attributes, as the demo does."""
+    import optuna
+    from optuna.distributions import FloatDistribution, IntDistribution
+
+    from porofilm.analysis.design_space import family_bounds
+
+    bounds = family_bounds(family)
+    study = optuna.create_study(storage=storage, study_name=name, direction="maximize")
+    for key, value in {"family": family, "acquisition": acquisition, "seed": 0, "steps": None,
+                       "direction": "maximize", "objective_kind": "family", "parameters": "n_unit,d_bar"}.items():
+        study.set_user_attr(key, value)
+    dists = {"n_unit": IntDistribution(1, 15), "d_bar": FloatDistribution(bounds.d_min, bounds.d_max)}
+    for n_unit, d_bar, value, seed in trials:
+        run_dir = root / f"{name}_n{n_unit}_d{d_bar:g}_s{seed}"
+        write_run(run_dir, family=family, n_unit=n_unit, d_bar=d_bar, seed=seed, n_bio=int(value), images=False)
+        write_checkpoint_scenario(run_dir, scenario_mapping(seed=seed, family=family, n_unit=n_unit, d_bar=d_bar,
+                                                            box_m=box_m, steps=steps))
+        study.add_trial(optuna.trial.create_trial(
+            params={"n_unit": n_unit, "d_bar": d_bar}, distributions=dists, value=float(value),
+            user_attrs={"seed": seed, "run_dir": str(run_dir)}))
+    return study
+
+
+def write_unconfined_run(path: Path, *, seed: int, n_bio: int, box_m=(20e-6, 20e-6, 50e-6),
+                         steps: int = 12000) -> Path:
+    """An unconfined reference run with its scenario in checkpoint.h5."""
+    write_run(path, family="unconfined", n_unit=None, d_bar=None, seed=seed, n_bio=n_bio, images=False)
+    write_checkpoint_scenario(path, scenario_mapping(seed=seed, family="none", n_unit=None, d_bar=None,
+                                                     box_m=box_m, steps=steps))
+    return path
+
+
+def add_test_function_study(storage: str, name: str, values_at: list[tuple[int, float, float]]):
+    """A minimize study of a test function over the parameters n_unit (integer, [1, 15]) and
+    d_bar ([0, 15]), as `porofilm optimize --objective branin-mi` stores it."""
+    import optuna
+    from optuna.distributions import FloatDistribution, IntDistribution
+
+    study = optuna.create_study(storage=storage, study_name=name, direction="minimize")
+    for key, value in {"family": "branin-mi", "acquisition": "logei", "seed": 0, "steps": None,
+                       "direction": "minimize", "objective_kind": "test", "parameters": "n_unit,d_bar"}.items():
+        study.set_user_attr(key, value)
+    dists = {"n_unit": IntDistribution(1, 15), "d_bar": FloatDistribution(0.0, 15.0)}
+    for k, (n_unit, d_bar, value) in enumerate(values_at):
+        study.add_trial(optuna.trial.create_trial(params={"n_unit": n_unit, "d_bar": d_bar}, distributions=dists,
+                                                  value=value, user_attrs={"seed": 100 + k}))
+    return study

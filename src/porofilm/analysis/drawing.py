@@ -8,6 +8,7 @@ so the figures print in greyscale.
 
 from __future__ import annotations
 
+import textwrap
 from contextlib import contextmanager
 from itertools import cycle
 from pathlib import Path
@@ -80,9 +81,9 @@ def _axis_int(ax, axis: str = "x") -> None:
     (ax.xaxis if axis == "x" else ax.yaxis).set_major_locator(MaxNLocator(integer=True))
 
 
-def _no_data(ax, text: str) -> None:
-    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=9, color="0.25",
-            wrap=True)
+def _no_data(ax, text: str, width: int = 30) -> None:
+    ax.text(0.5, 0.5, "\n".join(textwrap.wrap(text, width)), transform=ax.transAxes, ha="center",
+            va="center", fontsize=9, color="0.25")
     ax.set_xticks([])
     ax.set_yticks([])
 
@@ -136,8 +137,14 @@ def draw_design_space(data: DesignSpaceData, labels: StudyLabels | None = None):
                                        fill=False, linestyle="--", linewidth=1.3, edgecolor="white"))
         ax_map.set_title(f"(a) GP posterior mean, {data.study}", loc="left")
         n_zoom, d_zoom, title = data.zoom
-        _map_panel(ax_zoom, data, n_zoom, d_zoom, vmin, vmax, 20, labels)
-        ax_zoom.set_title(title, loc="left")
+        if n_zoom is None:
+            _no_data(ax_zoom, title)
+            ax_zoom.set_title("(b) zoom", loc="left")
+            for side in ("left", "bottom"):
+                ax_zoom.spines[side].set_visible(False)
+        else:
+            _map_panel(ax_zoom, data, n_zoom, d_zoom, vmin, vmax, 20, labels)
+            ax_zoom.set_title(title, loc="left")
         colourbar = fig.colorbar(mesh, ax=[ax_map, ax_zoom], pad=0.02, fraction=0.05, extend="both")
         colourbar.set_label(f"GP mean / mean sampled {labels.objective}" if data.normalizer != 1.0
                             else f"GP mean of {labels.objective}")

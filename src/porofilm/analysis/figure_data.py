@@ -49,22 +49,32 @@ class DesignSpaceData:
 
 def zoom_window(trace: StudyTrace, target: TargetRegion | None,
                 last: tuple[np.ndarray, np.ndarray]) -> tuple:
-    """Panel (b) of figure 1: the target region when a sampled design lies in it, else the
-    designs of the last batch (padded by one N_unit and a tenth of the D range, within the
-    bounds). Returns ((n_lo, n_hi), (d_lo, d_hi), title)."""
+    """Panel (b) of figure 1: the target region (padded by a tenth of its D range) when a
+    sampled design lies in it, else the designs of the last batch (padded by one N_unit and a
+    tenth of the D range), within the bounds. Returns ((n_lo, n_hi), (d_lo, d_hi), title);
+    (None, None, reason) when the last batch holds fewer than two designs."""
     b = trace.bounds
     if target is not None and np.any(target.contains(trace.n_unit, trace.d_bar)):
+        d_lo, d_hi = max(target.d_lo, b.d_min), min(target.d_hi, b.d_max)
+        pad = 0.1 * (d_hi - d_lo)
         n_range = (max(target.n_lo, b.n_min) - 0.5, min(target.n_hi, b.n_max) + 0.5)
-        d_range = (max(target.d_lo, b.d_min), min(target.d_hi, b.d_max))
+        d_range = (max(d_lo - pad, b.d_min), min(d_hi + pad, b.d_max))
         return n_range, d_range, "(b) target design region"
     n, d = last
+    if n.size < 2:
+        where = "; none in the target region" if target is not None else ""
+        return None, None, f"not enough trials for a zoom ({_count(trace.size, 'trial')}{where})"
     pad = 0.1 * b.d_span
     n_range = (max(float(n.min()) - 1, b.n_min) - 0.5, min(float(n.max()) + 1, b.n_max) + 0.5)
     d_range = (max(float(d.min()) - pad, b.d_min), min(float(d.max()) + pad, b.d_max))
-    title = "(b) around the last trials"
+    title = f"(b) around the last {_count(n.size, 'trial')}"
     if target is not None:
         title += " (none in the target region)"
     return n_range, d_range, title
+
+
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def design_space_data(trace: StudyTrace, surface: FittedSurface, target: TargetRegion | None,
@@ -77,7 +87,8 @@ def design_space_data(trace: StudyTrace, surface: FittedSurface, target: TargetR
     batches = []
     for start, stop in sampling_batches(trace.size):
         if stop > start:
-            batches.append((f"trials {start + 1}-{stop}", trace.n_unit[start:stop], trace.d_bar[start:stop]))
+            label = f"trial {stop}" if stop == start + 1 else f"trials {start + 1}-{stop}"
+            batches.append((label, trace.n_unit[start:stop], trace.d_bar[start:stop]))
     best_objective = float(trace.objective[trace.best_index()])
     zoom = zoom_window(trace, target, batches[-1][1:])
     return DesignSpaceData(trace.name, grid, mean_objective, best_objective, grid.mean / normalizer,

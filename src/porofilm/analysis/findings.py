@@ -43,6 +43,10 @@ def format_number(value, digits: int = 4) -> str:
     return str(value)
 
 
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
 def _signed(value) -> str:
     text = format_number(value)
     return text if text.startswith("-") or text == "–" else "+" + text
@@ -75,6 +79,7 @@ def run_block(traces: list[StudyTrace], labels: dict[str, StudyLabels], facts: d
             "parameters": _parameters(t, lab),
             "study_seed": t.seed,
             "trials": {"complete": t.size, "failed": t.n_failed, "total": t.size + t.n_failed},
+            "failures": [{"trial_number": number, "error": error} for number, error in t.failures],
             "evaluation_seeds": [s for s in t.seeds if s is not None],
             "scenario": shared,
             "scenario_runs_read": read,
@@ -108,7 +113,7 @@ def study_findings(trace: StudyTrace, unconfined_values: list[float], unconfined
     whose mean beats it and the designs that were blocked (no particle in the objective
     region in any run)."""
     i = trace.best_index()
-    out = {"best": {"value": float(trace.objective[i]), "params": trace.design_of(i),
+    out = {"best": {"value": float(trace.objective[i]), "params": trace.design_of(i), "iteration": i + 1,
                     "trial_number": trace.trial_numbers[i] if trace.trial_numbers else i,
                     "seed": trace.seeds[i] if trace.seeds else None}}
     if not trace.is_family_study:
@@ -191,12 +196,15 @@ def run_sentences(run: dict) -> list[str]:
     lines = []
     for name, s in run["studies"].items():
         trials = s["trials"]
+        failed = f"{trials['failed']} failed"
+        errors = [f"trial {f['trial_number']}: {f['error']}" for f in s.get("failures", []) if f["error"]]
+        if errors:
+            failed += " (" + "; ".join(errors) + ")"
         text = (f"{name}: {s['description']}, acquisition {s['acquisition']}, study seed "
-                f"{format_number(s['study_seed'])}; {trials['complete']} trials completed, "
-                f"{trials['failed']} failed")
+                f"{format_number(s['study_seed'])}; {trials['complete']} trials completed, {failed}")
         seeds = s["evaluation_seeds"]
         if seeds:
-            text += f", {len(set(seeds))} evaluation seeds (one per trial, from the study seed)"
+            text += f", {len(set(seeds))} distinct evaluation seeds"
         bounds = []
         for p in s["parameters"]:
             kind = "integer " if p["integer"] else ""
@@ -215,8 +223,9 @@ def run_sentences(run: dict) -> list[str]:
             lines.append(f"{name}: no simulation; the objective is the test function {s['family']}.")
     u = run.get("unconfined")
     if u:
-        seeds = ", ".join(format_number(v) for v in u["seeds"] if v is not None)
-        text = f"Unconfined reference: {u['runs']} run(s)" + (f" (seeds {seeds})" if seeds else "")
+        listed = [format_number(v) for v in u["seeds"] if v is not None]
+        seeds = ("seed " if len(listed) == 1 else "seeds ") + ", ".join(listed)
+        text = f"Unconfined reference: {_count(u['runs'], 'run')}" + (f" ({seeds})" if listed else "")
         if u["scenario"] is not None:
             text += f", {_scenario_sentence(u['scenario'])}"
         lines.append(text + ".")
@@ -233,25 +242,28 @@ def findings_sentences(findings: dict, run: dict) -> list[str]:
         objective = study.get("objective", {})
         unit = f" {objective['unit']}" if objective.get("unit") else ""
         best = f["best"]
-        text = (f"{name}: the best trial (number {best['trial_number']}) gave {objective.get('name', 'objective')} "
+        text = (f"{name}: the best trial (iteration {best['iteration']} of {study.get('trials', {}).get('complete')}) "
+                f"gave {objective.get('name', 'objective')} "
                 f"{format_number(best['value'])}{unit} at {_params_text(best['params'], labels)}")
         rep = f.get("replicates")
         if rep:
             spread = f", std {format_number(rep['std'])}" if rep["std"] is not None else ""
-            text += f"; over its {rep['n']} run(s) of that design: mean {format_number(rep['mean'])}{spread}"
+            text += f"; over the {_count(rep['n'], 'run')} of that design: mean {format_number(rep['mean'])}{spread}"
         lines.append(text + ".")
         unconfined = f.get("unconfined")
         against = f.get("against_unconfined")
         if unconfined and against:
             spread = f", std {format_number(unconfined['std'])}" if unconfined["std"] is not None else ""
-            text = (f"Unconfined growth: mean {format_number(unconfined['mean'])}{unit} over "
-                    f"{unconfined['n']} run(s){spread}; the best design's mean differs by "
+            text = (f"{name} against unconfined growth (mean {format_number(unconfined['mean'])}{unit} over "
+                    f"{_count(unconfined['n'], 'run')}{spread}): the best design's mean differs by "
                     f"{_signed(against['difference'])}{unit}")
             if against["percent"] is not None:
                 text += f" ({_signed(against['percent'])} %)"
             if against["ci"] is not None:
+                low, high = against["ci"]
+                side = "above zero" if low > 0 else "below zero" if high < 0 else "includes zero"
                 text += (f", {format_number(100 * against['level'])} % confidence interval "
-                         f"{format_number(against['ci'][0])} to {format_number(against['ci'][1])}")
+                         f"{format_number(low)} to {format_number(high)} ({side})")
             if against.get("note"):
                 text += f"; {against['note']}"
             lines.append(text + ".")
@@ -259,15 +271,15 @@ def findings_sentences(findings: dict, run: dict) -> list[str]:
         if designs:
             parts = []
             if "beat_unconfined" in designs:
-                better = "more" if study.get("direction", "maximize") == "maximize" else "fewer"
+                better = "higher" if study.get("direction", "maximize") == "maximize" else "lower"
                 parts.append(f"{designs['beat_unconfined']} of {designs['evaluated']} designs evaluated "
-                             f"gave a mean {better} than unconfined growth")
+                             f"gave a {better} mean than unconfined growth")
             if designs["blocked"]:
                 listed = "; ".join(_params_text(d, labels) for d in designs["blocked_designs"])
                 parts.append(f"{designs['blocked']} of {designs['evaluated']} designs were blocked "
                              f"(no particle in the objective region in any run): {listed}")
             else:
-                parts.append(f"none of the {designs['evaluated']} designs was blocked (every design put "
+                parts.append(f"none of the {_count(designs['evaluated'], 'design')} was blocked (each put "
                              "particles in the objective region)")
             lines.append(f"{name}: " + "; ".join(parts) + ".")
         if f.get("note"):

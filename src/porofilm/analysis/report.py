@@ -131,6 +131,7 @@ def build_report(traces: list[StudyTrace], out_dir: Path | str, *,
                     f"{lab.short('d_bar')}, {scale}; markers: the sampled designs in evaluation batches "
                     f"({', '.join(b[0] for b in space.batches)}); {box_text}right panel: "
                     f"{space.zoom[2].removeprefix('(b) ')}.", "design")
+                entry["design_space_zoom"] = space.zoom[2].removeprefix("(b) ")
             else:
                 entry["design_space_note"] = (f"{trace.size} completed trials: the GP map needs at least 3, "
                                               "so figure 1 is left out")

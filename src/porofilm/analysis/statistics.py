@@ -150,8 +150,8 @@ def difference_interval(values: list[float], reference: list[float], level: floa
     b = np.asarray(reference, dtype=float)
     out = {"difference": float(a.mean() - b.mean()), "level": level, "ci": None, "dof": None, "note": None}
     if a.size < 2 or b.size < 2:
-        out["note"] = (f"no confidence interval: {a.size} run(s) of the design and {b.size} of the "
-                       "reference; an interval needs at least two of each")
+        out["note"] = (f"no confidence interval: {_runs(a.size)} of the design and {_runs(b.size)} of the "
+                       "reference, and an interval needs at least two of each")
         return out
     va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
     if va + vb == 0:
@@ -163,6 +163,10 @@ def difference_interval(values: list[float], reference: list[float], level: floa
     out["ci"] = [out["difference"] - half, out["difference"] + half]
     out["dof"] = float(dof)
     return out
+
+
+def _runs(n: int) -> str:
+    return "1 run" if n == 1 else f"{n} runs"
 
 
 def _number(value: float):

@@ -41,7 +41,8 @@ class StudyTrace:
     objective_kind: "family" (a scaffold family's N_bio), "test" (a built-in test function)
     or "custom"; parameters: the design variables' names; parameter_bounds: name ->
     (low, high, integer) of each variable where known; params: each completed trial's
-    parameters (empty for imported traces, whose designs are n_unit and d_bar).
+    parameters (empty for imported traces, whose designs are n_unit and d_bar); failures:
+    (trial number, stored error or None) of each FAIL trial.
     """
 
     name: str
@@ -65,6 +66,7 @@ class StudyTrace:
     parameters: tuple[str, ...] = ("n_unit", "d_bar")
     parameter_bounds: dict = field(default_factory=dict)
     params: tuple[dict, ...] = ()
+    failures: tuple[tuple[int, str | None], ...] = ()
 
     def __post_init__(self) -> None:
         check_choice(f"{self.name}.direction", self.direction, ("maximize", "minimize"))
@@ -199,12 +201,14 @@ def load_study(storage: str, study_name: str) -> StudyTrace:
     direction = attrs.get("direction") or (
         "minimize" if study.direction == optuna.study.StudyDirection.MINIMIZE else "maximize"
     )
-    complete, n_failed = [], 0
+    complete, failures = [], []
     for trial in study.get_trials(deepcopy=False):
         if trial.state == optuna.trial.TrialState.COMPLETE and trial.value is not None:
             complete.append(trial)
         elif trial.state == optuna.trial.TrialState.FAIL:
-            n_failed += 1
+            error = trial.user_attrs.get("error")
+            failures.append((trial.number, None if error is None else str(error)))
+    n_failed = len(failures)
     complete.sort(key=lambda t: t.number)
     has_design = bounds is not None and all("n_unit" in t.params and "d_bar" in t.params for t in complete)
     nan = np.full(len(complete), np.nan)
@@ -232,6 +236,7 @@ def load_study(storage: str, study_name: str) -> StudyTrace:
         parameters=parameters,
         parameter_bounds=parameter_bounds,
         params=tuple(dict(t.params) for t in complete),
+        failures=tuple(failures),
     )
 
 
