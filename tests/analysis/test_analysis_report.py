@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 from porofilm.analysis.characterize import characterize
 from porofilm.analysis.command import characterize_command, parse_sweep, report_command
 from porofilm.analysis.design_space import default_target, family_bounds
+from porofilm.analysis.findings import format_number
 from porofilm.errors import InputError
 
 app = typer.Typer()
@@ -89,6 +90,9 @@ def test_two_studies_are_compared(lattice_report):
     assert comparison["variance_higher_percent"] == pytest.approx((ucb["variance"] / ei["variance"] - 1) * 100)
     assert comparison["mean_higher_percent"] == pytest.approx((ucb["mean"] / ei["mean"] - 1) * 100)
     assert comparison["variance_higher_percent"] > 0  # the UCB study was given 3x the noise
+    assert stats["findings"]["acquisitions"] == [comparison]
+    line = next(t for t in stats["findings"]["text"] if t.startswith("lattice-ucb against lattice-ei"))
+    assert f"variance {format_number(abs(comparison['variance_higher_percent']))} % higher" in line
 
 
 def test_best_design_table_has_replicates_and_the_unconfined_reference(lattice_report):

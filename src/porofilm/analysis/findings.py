@@ -56,6 +56,8 @@ def _parameters(trace: StudyTrace, labels: StudyLabels) -> list[dict]:
     out = []
     for name in trace.parameters:
         low, high, integer = trace.parameter_bounds.get(name, (None, None, None))
+        if integer:
+            low, high = int(low), int(high)
         out.append({"name": name, "label": labels.short(name), "low": low, "high": high, "integer": integer})
     return out
 
