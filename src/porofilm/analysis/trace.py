@@ -192,7 +192,7 @@ def load_study(storage: str, study_name: str) -> StudyTrace:
     except KeyError:
         raise InputError("study_name", study_name, f"must name a study in {storage}") from None
     attrs = dict(study.user_attrs)
-    family = str(attrs.get("family", "unknown"))
+    family = str(attrs.get("family") or "unknown")
     objective_kind = str(attrs.get("objective_kind") or ("family" if family in FAMILIES else "custom"))
     parameter_bounds = _parameter_bounds(study)
     named = [p for p in str(attrs.get("parameters") or "").split(",") if p]
