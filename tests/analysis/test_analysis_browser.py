@@ -79,7 +79,7 @@ def test_the_blocks_hold_a_maximize_studys_values(tmp_path):
     ran = block_text(dom, "what-was-run")
     assert "box 30 x 30 x 50 um" in ran and "9000 steps" in ran and "nutrients nufeb" in ran
     assert "scaffold contact nufeb" in ran and "z >= 37.5 um" in ran and "160 HET" in ran
-    assert f"{len(trials)} trials completed" in ran and "N_bio maximized" in ran
+    assert f"{len(trials)} trials ({len(trials)} completed, 0 failed)" in ran and "N_bio maximized" in ran
     found = block_text(dom, "what-it-found")
     best = stats["findings"]["studies"]["membrane-logei"]
     assert f"N_bio {format_number(max(t[2] for t in trials))} particles" in found
@@ -95,7 +95,7 @@ def test_the_blocks_hold_a_minimize_studys_values(tmp_path):
     build_report([load_study(storage, "branin-mi-logei-seed0")], tmp_path / "report")
     dom = dumped_dom(tmp_path / "report" / "index.html", tmp_path / "profile")
     ran = block_text(dom, "what-was-run")
-    assert "test function branin-mi, minimized" in ran and f"{len(values)} trials completed" in ran
+    assert "test function branin-mi, minimized" in ran and f"{len(values)} trials ({len(values)} completed, 0 failed)" in ran
     assert "n_unit integer in [1, 15]" in ran and "d_bar in [0, 15]" in ran
     found = block_text(dom, "what-it-found")
     n, d, best = min(values, key=lambda v: v[2])

@@ -201,9 +201,10 @@ def run_sentences(run: dict) -> list[str]:
         failed = f"{trials['failed']} failed"
         errors = [f"trial {f['trial_number']}: {f['error']}" for f in s.get("failures", []) if f["error"]]
         if errors:
-            failed += " (" + "; ".join(errors) + ")"
+            failed += ", " + "; ".join(errors)
         text = (f"{name}: {s['description']}, acquisition {s['acquisition']}, study seed "
-                f"{format_number(s['study_seed'])}; {trials['complete']} trials completed, {failed}")
+                f"{format_number(s['study_seed'])}; {_count(trials['total'], 'trial')} "
+                f"({trials['complete']} completed, {failed})")
         seeds = s["evaluation_seeds"]
         if seeds:
             text += f", {len(set(seeds))} distinct evaluation seeds"

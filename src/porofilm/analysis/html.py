@@ -52,6 +52,10 @@ def _fmt(value, digits: int = 4) -> str:
     return escape(format_number(value, digits))
 
 
+def _span(pair) -> str:
+    return f"{format_number(pair[0])}-{format_number(pair[1])}"
+
+
 def _table(headers: list[str], rows: list[list]) -> str:
     head = "".join(f"<th>{escape(h)}</th>" for h in headers)
     body = "".join("<tr>" + "".join(f"<td>{_fmt(v)}</td>" for v in row) + "</tr>" for row in rows)
@@ -91,7 +95,7 @@ def _study_tables(stats: dict) -> str:
         parts.append("<p>Best GP posterior mean over the whole grid (highest, or lowest for a study "
                      "that minimizes; may overshoot next to cliffs in the sampled objective):</p>"
                      + _table(["study", "GP mean", "n_unit", "d_bar"], grid_rows))
-    target_rows = [[n, s["target_region"]["n_unit"], s["target_region"]["d_bar"],
+    target_rows = [[n, _span(s["target_region"]["n_unit"]), _span(s["target_region"]["d_bar"]),
                     s["target_region"]["window"], s["target_region"]["observed"],
                     s["target_region"]["expected_uniform"], s["target_region"]["improvement_percent"]]
                    for n, s in stats["studies"].items() if "target_region" in s]
