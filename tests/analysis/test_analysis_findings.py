@@ -232,3 +232,14 @@ def test_stats_json_holds_the_blocks(quick_report):
     written = json.loads((quick_report["out"] / "stats.json").read_text())
     assert set(written["run"]) == {"porofilm_version", "studies", "unconfined", "text"}
     assert set(written["findings"]) == {"studies", "acquisitions", "text"}
+
+
+def test_a_study_too_short_for_the_gp_map_says_so(tmp_path):
+    storage = f"sqlite:///{tmp_path / 's.db'}"
+    trials = TRIALS[:2]
+    add_study_with_runs(storage, tmp_path / "runs", "membrane-short", trials)
+    stats = build_report([load_study(storage, "membrane-short")], tmp_path / "report")
+    entry = stats["studies"]["membrane-short"]
+    assert f"{len(trials)} completed trials" in entry["design_space_note"]
+    assert not any(f["id"].startswith("fig1_") for f in stats["figures"])
+    assert entry["design_space_note"] in (tmp_path / "report" / "index.html").read_text()

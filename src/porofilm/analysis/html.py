@@ -167,8 +167,10 @@ def write_index(out: Path, stats: dict, figures: list[dict], run_images: list[di
     if "findings" in stats:
         body.append(_block("what-it-found", "What it found", stats["findings"]["text"]))
     body.append(_study_tables(stats))
-    extra = {"characterization": _characterization_table(stats), "best": _best_table(stats),
-             "runs": _runs_table(stats)}
+    design_notes = "".join(f"<p class='note'>{escape(name)}: {escape(s['design_space_note'])}.</p>"
+                           for name, s in stats["studies"].items() if s.get("design_space_note"))
+    extra = {"design": design_notes, "characterization": _characterization_table(stats),
+             "best": _best_table(stats), "runs": _runs_table(stats)}
     for key, title in SECTIONS:
         items = [f for f in figures if f["section"] == key]
         content = extra.get(key, "")
