@@ -160,7 +160,7 @@ def draw_sampling_density(data: DensityData, labels: StudyLabels | None = None):
         fig, ax = plt.subplots(layout="constrained", figsize=(4.4, 3.4))
         mesh = ax.pcolormesh(data.n_edges, data.d_edges, data.percent.T, cmap="Greys", vmin=0,
                              shading="flat")
-        ax.set_xlabel(labels.axis("n_unit") + " (before flooring)")
+        ax.set_xlabel(labels.axis("n_unit") + (" (before flooring)" if data.continuous else ", bin [n, n + 1)"))
         _axis_int(ax)
         ax.set_ylabel(labels.axis("d_bar"))
         ax.set_title(f"sampling density, {data.study}")

@@ -99,12 +99,13 @@ def design_space_data(trace: StudyTrace, surface: FittedSurface, target: TargetR
 class DensityData:
     """Figure 2. percent: shape (bins, bins) indexed [n bin, d bar bin], sums to 100;
     n_edges over [N_min, N_max + 1) (the continuous domain floored to n_unit), d_edges over
-    [D_min, D_max]."""
+    [D_min, D_max]; continuous: n positions are values before flooring (imported traces)."""
 
     study: str
     n_edges: np.ndarray
     d_edges: np.ndarray
     percent: np.ndarray
+    continuous: bool = False
 
 
 def sampling_density(trace: StudyTrace, bins: int = 20) -> DensityData:
@@ -120,7 +121,7 @@ def sampling_density(trace: StudyTrace, bins: int = 20) -> DensityData:
     n_position = np.clip(n_position, b.n_min, np.nextafter(b.n_max + 1.0, -np.inf))
     counts, _, _ = np.histogram2d(n_position, np.clip(trace.d_bar, b.d_min, b.d_max),
                                   bins=[n_edges, d_edges])
-    return DensityData(trace.name, n_edges, d_edges, 100.0 * counts / max(trace.size, 1))
+    return DensityData(trace.name, n_edges, d_edges, 100.0 * counts / max(trace.size, 1), continuous)
 
 
 def objective_histories(traces: list[StudyTrace]) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
