@@ -243,3 +243,16 @@ def test_a_study_too_short_for_the_gp_map_says_so(tmp_path):
     assert f"{len(trials)} completed trials" in entry["design_space_note"]
     assert not any(f["id"].startswith("fig1_") for f in stats["figures"])
     assert entry["design_space_note"] in (tmp_path / "report" / "index.html").read_text()
+
+
+def test_unconfined_runs_of_another_scenario_are_not_compared(tmp_path):
+    storage = f"sqlite:///{tmp_path / 's.db'}"
+    add_study_with_runs(storage, tmp_path / "runs", "membrane-logei", TRIALS)
+    other = read_run(write_unconfined_run(tmp_path / "runs" / "unconfined_paper", seed=1, n_bio=5,
+                                          box_m=PAPER_BOX_M, steps=15000))
+    stats = build_report([load_study(storage, "membrane-logei")], tmp_path / "report", reference_runs=[other])
+    found = stats["findings"]["studies"]["membrane-logei"]
+    assert found["against_unconfined"] is None
+    assert "box_um" in found["note"] and "steps" in found["note"]
+    assert "beat_unconfined" not in found["designs"]
+    assert any(found["note"] in line for line in stats["findings"]["text"])

@@ -126,9 +126,9 @@ def study_findings(trace: StudyTrace, unconfined_values: list[float], unconfined
     values, seeds = design_runs([trace], n_best, d_best)
     out["replicates"] = replicate_summary(values, seeds)
     designs = _designs(trace)
-    means = {d: float(np.mean(design_runs([trace], *d)[0])) for d in designs}
-    blocked = [{"n_unit": int(n), "d_bar": d} for (n, d), m in means.items()
-               if all(v == 0 for v in design_runs([trace], n, d)[0])]
+    runs = {d: design_runs([trace], *d)[0] for d in designs}
+    means = {d: float(np.mean(v)) for d, v in runs.items()}
+    blocked = [{"n_unit": int(n), "d_bar": d} for (n, d), v in runs.items() if all(x == 0 for x in v)]
     out["designs"] = {"evaluated": len(designs), "blocked": len(blocked), "blocked_designs": blocked}
     if not unconfined_values:
         out["unconfined"] = None
@@ -146,6 +146,7 @@ def study_findings(trace: StudyTrace, unconfined_values: list[float], unconfined
     out["designs"]["beat_unconfined"] = len(beats)
     interval = difference_interval(values, unconfined_values)
     interval["percent"] = (interval["difference"] / reference * 100.0) if reference != 0 else None
+    interval["scenario_checked"] = study_facts is not None and reference_facts is not None
     out["against_unconfined"] = interval
     return out
 
@@ -269,6 +270,9 @@ def findings_sentences(findings: dict, run: dict) -> list[str]:
                          f"{format_number(low)} to {format_number(high)} ({side})")
             if against.get("note"):
                 text += f"; {against['note']}"
+            if not against.get("scenario_checked", True):
+                text += ("; the scenarios of the study and of the unconfined runs were not both recorded, "
+                         "so they were not checked to match")
             lines.append(text + ".")
         designs = f.get("designs")
         if designs:
