@@ -186,6 +186,8 @@ def _scenario_sentence(f: dict) -> str:
     parts.append(f"nutrients {f['nutrient_mode']}")
     if f.get("scaffold_contact"):
         parts.append(f"scaffold contact {f['scaffold_contact']}")
+        if isinstance(f.get("material_region_um"), list):
+            parts.append(f"scaffold in {region_text(f['material_region_um']).removeprefix('in ')}")
     parts.append(f"objective region {region_text(f['objective_region_um'], box).removeprefix('in ')}")
     inoc = f.get("inoculum")
     if isinstance(inoc, dict):
