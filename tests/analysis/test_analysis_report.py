@@ -80,7 +80,10 @@ def test_study_statistics_match_the_stored_trials(lattice_report):
         assert abs(entry["best_posterior_mean"]["n_unit"] - 4) <= 2
         assert entry["best_posterior_mean"]["value"] == pytest.approx(30000, abs=800)
     assert stats["lattice-ei"]["n_failed"] == 2 and stats["lattice-ucb"]["n_failed"] == 0
-    failures = lattice_report["stats"]["run"]["studies"]["lattice-ei"]["failures"]
+    run = lattice_report["stats"]["run"]["studies"]["lattice-ei"]
+    assert run["scenario"] is None and "not known" in run["scenario_note"]
+    assert "paper's box is assumed" in stats["lattice-ei"]["target_region"]["basis"]
+    failures = run["failures"]
     assert [f["error"] for f in failures] == ["diverged", "diverged"]
     line = next(t for t in lattice_report["stats"]["run"]["text"] if t.startswith("lattice-ei:"))
     assert f"trial {failures[0]['trial_number']}: diverged" in line
