@@ -64,6 +64,23 @@ def set_scenario(name: str, law: str, design: str, seed: int):
     return with_overrides(base, seed=seed, family=family, n_unit=n_unit, d_bar=d_bar)
 
 
+def current_observables(simulation) -> dict:
+    """The observables of a simulation now: HET, EPS, highest centre (um), particles with centre
+    in the material and the objective region."""
+    from porofilm.sim.state import HET
+
+    state = simulation.state
+    z = state.live("positions")[:, 2]
+    species = state.live("species")
+    objective = simulation.scenario.regions.objective_z_m
+    return {
+        "het": int((species == HET).sum()), "eps": int((species != HET).sum()),
+        "zmax_um": float(z.max(initial=0.0)) * 1e6,
+        "n_material": int(((z >= MATERIAL[0]) & (z < MATERIAL[1])).sum()),
+        "n_objective": int(((z >= objective[0]) & (z <= objective[1])).sum()),
+    }
+
+
 def observables(run_dir: Path, steps) -> dict[int, dict]:
     """Per step of ``steps``: the observables, from the run's timeseries.csv and zprofile.csv."""
     rows = {int(r["step"]): r for r in csv.DictReader(open(run_dir / "timeseries.csv"))}
