@@ -37,3 +37,7 @@ def test_budget_fraction_scales_every_study_and_keeps_bayesian_steps():
     tiny = PLANS["paper"].with_budget_fraction(0.001)
     assert all(s.budget == PLANS["paper"].n_init + 2 for s in tiny.studies)
     assert plan.control_sweeps == PLANS["paper"].control_sweeps
+
+
+def test_every_reproduction_scale_replicates_its_optima():
+    assert PLANS["paper"].optimum_replicates >= 3 and PLANS["quick"].optimum_replicates >= 3

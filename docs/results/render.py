@@ -2,7 +2,8 @@
 
 Each table sits between ``<!-- begin generated: NAME -->`` and ``<!-- end generated: NAME -->``
 and is rewritten from the CSV and JSON files it names; the text around it is left alone.
-``--check`` rewrites nothing and exits 1 when a table is out of date.
+``--check`` rewrites nothing and exits 1 when a table is out of date. A table whose inputs are
+missing is left as it is, with a warning.
 
     python docs/results/render.py [--check]
 """
@@ -98,7 +99,72 @@ def quick_mechanism_table() -> str:
     return "\n".join(lines) + "\n"
 
 
-TABLES = {"nufeb-scaffold": nufeb_scaffold_table, "quick-mechanism": quick_mechanism_table}
+PAPER_TABLE_1 = {"membrane": "32655 at N 10-11, D 0.1", "lattice": "30096 at N 1, D 0.5",
+                 "spheres": "31152 at N 7, D 1.1"}
+PAPER_UNCONFINED = 28086
+
+
+def _number(value, decimals=0) -> str:
+    return "-" if value is None else f"{value:.{decimals}f}"
+
+
+def _replicates(mean, std, n) -> str:
+    if n is None or n == 0:
+        return "-"
+    if n == 1 or std is None:
+        return f"{_number(mean)} (n 1)"
+    return f"{_number(mean)} +- {_number(std)} (n {n})"
+
+
+def study_tables(folder: str):
+    """The tables of a reproduction whose report is docs/results/<folder>/report/stats.json."""
+    def make() -> str:
+        stats = json.loads((HERE / folder / "report" / "stats.json").read_text())
+        table = stats["best_designs"]
+        unconfined = table.get("unconfined") or {}
+        lines = ["| | paper (50 um box) | porofilm: best sampled design, its runs (mean +- std) | against unconfined |",
+                 "| --- | --- | --- | --- |",
+                 f"| unconfined N_bio | {PAPER_UNCONFINED} | "
+                 f"{_replicates(unconfined.get('mean'), unconfined.get('std'), unconfined.get('n'))} | |"]
+        for row in table["rows"]:
+            difference = row.get("difference") or {}
+            ci = difference.get("ci")
+            against = f"{_number(difference.get('difference'))}"
+            if ci:
+                against += f" (95 % CI {_number(ci[0])} to {_number(ci[1])})"
+            lines.append(
+                f"| best {row['family']} | {PAPER_TABLE_1.get(row['family'], '-')} | N {row['n_unit']}, "
+                f"D {row['d_bar']:.3f}: best run {_number(row['best'])}; "
+                f"{_replicates(row['replicates_mean'], row['replicates_std'], row['replicates_n'])} | {against} |")
+        lines.append("")
+        lines += ["| study | trials | mean N_bio | variance | best | target region: last samples in it / expected |",
+                  "| --- | --- | --- | --- | --- | --- |"]
+        for name, study in sorted(stats["studies"].items()):
+            region = study.get("target_region") or {}
+            observed, expected = region.get("observed"), region.get("expected")
+            target = f"{observed} / {_number(expected, 2)}" if observed is not None else "-"
+            best = (study.get("best_trial") or {}).get("objective")
+            lines.append(f"| {name} | {study.get('n_complete')} | {_number(study.get('mean'))} | "
+                         f"{_number(study.get('variance'))} | {_number(best)} | {target} |")
+        lines.append("")
+        for c in stats.get("comparisons", []):
+            lines.append(f"- {c['study']} against {c['reference']}: variance {_number(c['variance_higher_percent'], 1)} % "
+                         f"higher, sampled mean {_number(c['mean_higher_percent'], 1)} % higher, best "
+                         f"{_number(c['best_higher_percent'], 1)} % higher.")
+        sweeps = [c for c in stats.get("characterization", []) if len(c["values"]) > 1]
+        if sweeps:
+            lines += ["", "| sweep | fixed | values | mean N_bio per value |", "| --- | --- | --- | --- |"]
+            for c in sweeps:
+                fixed = ", ".join(f"{k} {v:g}" for k, v in c["fixed"].items())
+                values = " / ".join(f"{v:g}" for v in c["values"])
+                means = " / ".join(_number(m) for m in c["mean"])
+                lines.append(f"| {c['sweep']} | {fixed} | {values} | {means} |")
+        return "\n".join(lines) + "\n"
+    return make
+
+
+TABLES = {"nufeb-scaffold": nufeb_scaffold_table, "quick-mechanism": quick_mechanism_table,
+          "quick-reproduction": study_tables("quick")}
 
 
 def render(text: str) -> str:
@@ -107,7 +173,11 @@ def render(text: str) -> str:
             rf"(<!-- begin generated: {re.escape(name)} -->\n).*?(<!-- end generated: {re.escape(name)} -->)", re.S
         )
         if pattern.search(text):
-            table = make()
+            try:
+                table = make()
+            except FileNotFoundError as missing:
+                print(f"table {name} left as it is: {missing.filename} is missing", file=sys.stderr)
+                continue
             text = pattern.sub(lambda m: m.group(1) + table + m.group(2), text)
     return text
 

@@ -2,7 +2,8 @@
 
 ``reproduce`` runs what Zhai & Yeo (2023) ran, at the paper's scale or at a quick one:
 membrane with EI and with UCB, lattice and spheres with EI; characterization sweeps around each
-family's best design and at the paper's control values; unconfined growth with replicates; the
+family's best design and at the paper's control values; each family's best design on new seeds;
+unconfined growth with replicates; the
 best membrane against unconfined growth; then ``build_report``. Every piece lives in one SQLite
 study file and in run directories under ``out``, so running the same command again resumes: a
 finished trial or run is read back, an interrupted one continues.
@@ -41,6 +42,7 @@ class ReproductionPlan:
     studies: tuple[StudyPlan, ...]
     n_init: int
     unconfined_replicates: int
+    optimum_replicates: int
     profile_step: int
     sweep_points: int
     control_sweeps: tuple[tuple[str, dict, tuple[str, tuple[float, ...]]], ...] = field(default=())
@@ -60,14 +62,14 @@ PLANS = {
         scale="paper", scenario=None, steps=None,
         studies=(StudyPlan("membrane", "ei", 500), StudyPlan("membrane", "ucb", 500),
                  StudyPlan("lattice", "ei", 300), StudyPlan("spheres", "ei", 500)),
-        n_init=10, unconfined_replicates=5, profile_step=12000, sweep_points=9,
+        n_init=10, unconfined_replicates=5, optimum_replicates=5, profile_step=12000, sweep_points=9,
         control_sweeps=(("membrane", {"n_unit": 15}, ("d_bar", (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9))),),
     ),
     "quick": ReproductionPlan(
         scale="quick", scenario="quick", steps=None,
         studies=(StudyPlan("membrane", "ei", 20), StudyPlan("membrane", "ucb", 20),
                  StudyPlan("lattice", "ei", 14), StudyPlan("spheres", "ei", 18)),
-        n_init=8, unconfined_replicates=3, profile_step=12000, sweep_points=5,
+        n_init=8, unconfined_replicates=3, optimum_replicates=3, profile_step=12000, sweep_points=5,
         # N_unit 6 in the quick scenario's 20 um box is the paper's N_unit 15 unit cell (3.33 um)
         control_sweeps=(("membrane", {"n_unit": 6}, ("d_bar", (0.1, 0.3, 0.5, 0.7, 0.9))),),
     ),
@@ -147,6 +149,39 @@ def run_sweeps(plan: ReproductionPlan, out: Path, storage: str, results: dict, s
         characterize(objective, family, fixed, sweep, storage, name, seed=seed)
 
 
+def run_optimum_replicates(plan: ReproductionPlan, out: Path, storage: str, results: dict, seed: int,
+                           say: Progress) -> None:
+    """Each family's best sampled design (the design of Table 1) run again on
+    ``plan.optimum_replicates`` new seeds (a one-design characterization study,
+    ``replicates-<family>``), so that Table 1 reports the optimum's mean and spread rather than
+    its luckiest run."""
+    import optuna
+
+    from porofilm.analysis.characterize import characterize
+    from porofilm.objective import family_objective
+
+    if plan.optimum_replicates < 1:
+        return
+    best: dict[str, tuple[float, dict]] = {}
+    for study in plan.studies:
+        if results.get(study.name) is None:
+            continue
+        complete = [t for t in optuna.load_study(study_name=study.name, storage=storage).trials
+                    if t.state == optuna.trial.TrialState.COMPLETE]
+        if not complete:
+            continue
+        trial = max(complete, key=lambda t: t.value)
+        if study.family not in best or trial.value > best[study.family][0]:
+            best[study.family] = (trial.value, dict(trial.params))
+    for family, (_, params) in best.items():
+        name = f"replicates-{family}"
+        say(f"{name}: N {int(params['n_unit'])}, D {float(params['d_bar']):.3f} on {plan.optimum_replicates} seeds")
+        objective = family_objective(family, steps=plan.steps, out_root=out / "runs", scenario=plan.scenario)
+        # seeds far from the studies' own, which are hashes of the study seed and trial number
+        characterize(objective, family, {"n_unit": int(params["n_unit"])}, ("d_bar", (float(params["d_bar"]),)),
+                     storage, name, seed=seed + 1000, replicates=plan.optimum_replicates)
+
+
 def run_unconfined(plan: ReproductionPlan, out: Path, seed: int, say: Progress) -> list[Path]:
     """Unconfined growth with replicate seeds; returns the run directories."""
     from porofilm.runs import run_scenario, with_overrides
@@ -179,6 +214,7 @@ def reproduce(scale: str, out: Path, *, workers: int = 1, dask_scheduler: str | 
     storage = f"sqlite:///{out / 'studies.db'}"
     results = run_studies(plan, out, storage, workers, dask_scheduler, seed, say)
     run_sweeps(plan, out, storage, results, seed, say)
+    run_optimum_replicates(plan, out, storage, results, seed, say)
     references = run_unconfined(plan, out, seed, say)
     return write_report(plan, out, storage, references, say)
 
@@ -217,7 +253,7 @@ def demo(out: Path, *, budget: int = 10, workers: int = 1, say: Progress = print
     check_int_range("budget", budget, 2, 10_000)
     plan = dataclasses.replace(
         PLANS["quick"], studies=(StudyPlan("membrane", "logei", budget),), n_init=max(2, budget // 2),
-        unconfined_replicates=1, control_sweeps=(),
+        unconfined_replicates=1, optimum_replicates=0, control_sweeps=(),
     )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

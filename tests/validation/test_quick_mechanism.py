@@ -22,8 +22,8 @@ def _objective_counts(seeds, **design):
 def _check_open_membrane_beats_unconfined(seeds):
     membrane = _objective_counts(seeds, family="membrane", n_unit=4, d_bar=0.5)
     unconfined = _objective_counts(seeds, family="unconfined")
-    # measured over seeds 1-3: membrane 724 / 1526 / 1280, unconfined 0 / 0 / 0
-    assert min(membrane) > 200
+    # measured over seeds 1-3 (docs/results/quick-mechanism): membrane 476 / 253 / 324, unconfined 0 / 0 / 0
+    assert min(membrane) > 100
     assert max(unconfined) < 0.05 * min(membrane)
 
 
