@@ -5,9 +5,11 @@ Sets:
                    25 x 25 x 50 um column of NUFEB's reference runs (250 HET, grid 15 x 15 x 30,
                    15000 steps, NUFEB-mode nutrients), four designs, both rigid-particle
                    contact laws, seeds 1-3;
-  quick-mechanism  the quick scenario's mechanism (section 4): unconfined growth, an open
+  quick-mechanism  the quick scenario's mechanism (section 6): unconfined growth, an open
                    membrane (N 4, D 0.5: the paper's N 10 pitch) and a blocked one (N 6, D 0.1:
-                   the paper's N 15, D 0.1), seeds 1-3.
+                   the paper's N 15, D 0.1), seeds 1-3;
+  paper-scale      the paper's box (section 7): unconfined growth and an open membrane (N 10,
+                   D 0.5), seeds 1-3.
 
 Each run goes to RUNS/<law>-<design>-s<seed> on one kernel thread (finished runs are read back)
 and the observables at the recorded steps go to docs/results/<set>/porofilm.csv: HET, EPS,
@@ -44,6 +46,11 @@ SETS = {
         "laws": ("nufeb",),
         "steps": (5000, 7000, 10000, 12000),
     },
+    "paper-scale": {
+        "designs": {"unconfined": ("unconfined", None, None), "open membrane": ("membrane", 10, 0.5)},
+        "laws": ("nufeb",),
+        "steps": (5000, 7000, 10000, 12000, 15000),
+    },
 }
 SEEDS = (1, 2, 3)
 
@@ -53,7 +60,7 @@ def set_scenario(name: str, law: str, design: str, seed: int):
     from porofilm.runs import with_overrides
     from porofilm.scenario import BoxSpec, GridSpec, load_scenario
 
-    base = load_scenario("quick")
+    base = load_scenario("unconfined" if name == "paper-scale" else "quick")
     if name == "nufeb-scaffold":
         base = dataclasses.replace(
             base, name="nufeb-scaffold", steps=15000, box=BoxSpec(25e-6, 25e-6, 50e-6), grid=GridSpec((15, 15, 30)),

@@ -84,18 +84,27 @@ def nufeb_scaffold_table() -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
-def quick_mechanism_table() -> str:
-    rows = read_rows(HERE / "quick-mechanism" / "porofilm.csv")
+def designs_table(folder: str):
+    """Per design of a measured set: objective-region count and highest particle per step."""
+    return lambda: _designs_table(folder)
+
+
+def _designs_table(folder: str) -> str:
+    rows = read_rows(HERE / folder / "porofilm.csv")
+    totals: dict = defaultdict(list)
+    for row in rows:
+        totals[(row["design"], row["step"])].append(float(row["total"]))
     groups = grouped(rows, "design", "step")
     designs = list(dict.fromkeys(r["design"] for r in rows))
     steps = sorted({int(r["step"]) for r in rows})
     seeds = len({r["seed"] for r in rows})
-    lines = [f"| design ({seeds} seeds) | " + " | ".join(f"step {s}: in objective region, highest (um)" for s in steps)
-             + " |", "| --- |" + " --- |" * len(steps)]
-    for design in designs:
-        cells = [f"{spread(groups[(design, str(s))]['n_objective'])}, {spread(groups[(design, str(s))]['zmax_um'], 1)}"
-                 for s in steps]
-        lines.append(f"| {design} | " + " | ".join(cells) + " |")
+    lines = [f"| step: quantity ({seeds} seeds) | " + " | ".join(designs) + " |", "| --- |" + " --- |" * len(designs)]
+    for step in steps:
+        for label, values in (("in objective region", lambda d: groups[(d, str(step))]["n_objective"]),
+                              ("particles", lambda d: totals[(d, str(step))]),
+                              ("highest (um)", lambda d: groups[(d, str(step))]["zmax_um"])):
+            decimals = 1 if label.startswith("highest") else 0
+            lines.append(f"| {step}: {label} | " + " | ".join(spread(values(d), decimals) for d in designs) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -163,7 +172,8 @@ def study_tables(folder: str):
     return make
 
 
-TABLES = {"nufeb-scaffold": nufeb_scaffold_table, "quick-mechanism": quick_mechanism_table,
+TABLES = {"nufeb-scaffold": nufeb_scaffold_table, "quick-mechanism": designs_table("quick-mechanism"),
+          "paper-scale-runs": designs_table("paper-scale"),
           "quick-reproduction": study_tables("quick")}
 
 
