@@ -183,6 +183,19 @@ def project_out_of_solid(
     return moved
 
 
+@njit(cache=True, inline="always")
+def _lattice_point(a, n, spacing, length, periodic):
+    """(index in [0, n), coordinate in m) of lattice column a along an axis of n points; the
+    coordinate is the image of the point nearest column a when the axis is periodic, and the index
+    is -1 outside a walled axis."""
+    if 0 <= a < n:
+        return a, (a + 0.5) * spacing
+    if not periodic:
+        return -1, 0.0
+    index = a % n
+    return index, (index + 0.5) * spacing + length * ((a - index) // n)
+
+
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def sphere_lattice_scaffold_forces(
     positions, species, radius, outer_radius, binding, count, occupied, slab, box, periodic, sphere_radius, spacing,
@@ -222,26 +235,17 @@ def sphere_lattice_scaffold_forces(
         fy = 0.0
         fz = 0.0
         for a in range(cx - span, cx + span + 1):
-            ia = a
-            sx = 0.0
-            if ia < 0 or ia >= n_x:
-                if not periodic[0]:
-                    continue
-                ia = ia % n_x
-                sx = box[0] * ((a - ia) // n_x)
-            px = (ia + 0.5) * spacing + sx
+            ia, px = _lattice_point(a, n_x, spacing, box[0], periodic[0])
+            if ia < 0:
+                continue
             dx = xi - px
             if abs(dx) >= reach:
                 continue
             for b in range(cy - span, cy + span + 1):
-                ib = b
-                sy = 0.0
-                if ib < 0 or ib >= n_y:
-                    if not periodic[1]:
-                        continue
-                    ib = ib % n_y
-                    sy = box[1] * ((b - ib) // n_y)
-                dy = yi - ((ib + 0.5) * spacing + sy)
+                ib, py = _lattice_point(b, n_y, spacing, box[1], periodic[1])
+                if ib < 0:
+                    continue
+                dy = yi - py
                 if dx * dx + dy * dy >= reach * reach:
                     continue
                 for c in range(max(cz - span, 0), min(cz + span + 1, n_z)):
