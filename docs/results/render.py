@@ -117,6 +117,10 @@ def _number(value, decimals=0) -> str:
     return "-" if value is None else f"{value:.{decimals}f}"
 
 
+def _signed(percent) -> str:
+    return "-" if percent is None else f"{percent:+.1f} %"
+
+
 def _replicates(mean, std, n) -> str:
     if n is None or n == 0:
         return "-"
@@ -146,28 +150,24 @@ def study_tables(folder: str):
                 f"D {row['d_bar']:.3f}: best run {_number(row['best'])}; "
                 f"{_replicates(row['replicates_mean'], row['replicates_std'], row['replicates_n'])} | {against} |")
         lines.append("")
-        lines += ["| study | trials | mean N_bio | variance | best | target region: last samples in it / expected |",
-                  "| --- | --- | --- | --- | --- | --- |"]
+        lines += ["| study | trials | mean N_bio | variance | best |", "| --- | --- | --- | --- | --- |"]
         for name, study in sorted(stats["studies"].items()):
-            region = study.get("target_region") or {}
-            observed, expected = region.get("observed"), region.get("expected")
-            target = f"{observed} / {_number(expected, 2)}" if observed is not None else "-"
             best = (study.get("best_trial") or {}).get("objective")
             lines.append(f"| {name} | {study.get('n_complete')} | {_number(study.get('mean'))} | "
-                         f"{_number(study.get('variance'))} | {_number(best)} | {target} |")
+                         f"{_number(study.get('variance'))} | {_number(best)} |")
         lines.append("")
         for c in stats.get("comparisons", []):
-            lines.append(f"- {c['study']} against {c['reference']}: variance {_number(c['variance_higher_percent'], 1)} % "
-                         f"higher, sampled mean {_number(c['mean_higher_percent'], 1)} % higher, best "
-                         f"{_number(c['best_higher_percent'], 1)} % higher.")
+            lines.append(f"- {c['study']} against {c['reference']} (relative differences, the paper's UCB against EI: "
+                         f"variance +32.08 %, mean -1.48 %): variance {_signed(c['variance_higher_percent'])}, "
+                         f"sampled mean {_signed(c['mean_higher_percent'])}, best {_signed(c['best_higher_percent'])}.")
         sweeps = [c for c in stats.get("characterization", []) if len(c["values"]) > 1]
         if sweeps:
-            lines += ["", "| sweep | fixed | values | mean N_bio per value |", "| --- | --- | --- | --- |"]
+            lines += ["", "| family | swept | fixed | values | mean N_bio per value |", "| --- | --- | --- | --- | --- |"]
             for c in sweeps:
-                fixed = ", ".join(f"{k} {v:g}" for k, v in c["fixed"].items())
+                fixed = ", ".join(f"{k} {v:.3g}" for k, v in c["fixed"].items())
                 values = " / ".join(f"{v:g}" for v in c["values"])
                 means = " / ".join(_number(m) for m in c["mean"])
-                lines.append(f"| {c['sweep']} | {fixed} | {values} | {means} |")
+                lines.append(f"| {c['family']} | {c['sweep']} | {fixed} | {values} | {means} |")
         return "\n".join(lines) + "\n"
     return make
 
