@@ -1,10 +1,4 @@
-import json
-import os
-import pathlib
 import socket
-import subprocess
-import sys
-import time
 
 import pytest
 from objectives import NumbaThreads, SlowBranin
@@ -15,49 +9,6 @@ from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
 from porofilm.optimize.test_functions import objective_space
 
 distributed = pytest.importorskip("distributed")
-
-
-def _dask_command(*args):
-    dask = pathlib.Path(sys.executable).parent / "dask"
-    return [str(dask), *args] if dask.exists() else [sys.executable, "-m", "dask", *args]
-
-
-@pytest.fixture
-def loopback_cluster(tmp_path):
-    scheduler_file = tmp_path / "scheduler.json"
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
-    processes = [
-        subprocess.Popen(
-            _dask_command("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)),
-            env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-    ]
-    deadline = time.monotonic() + 60
-    while not scheduler_file.exists() and time.monotonic() < deadline:
-        time.sleep(0.2)
-    for _ in range(2):
-        processes.append(
-            subprocess.Popen(
-                _dask_command("worker", "--scheduler-file", str(scheduler_file), "--nthreads", "1", "--no-nanny", "--no-dashboard"),
-                env=env,
-                stdout=subprocess.DEVNULL,
-                stderr=subprocess.DEVNULL,
-            )
-        )
-    address = json.loads(scheduler_file.read_text())["address"]
-    client = distributed.Client(address, timeout=60)
-    client.wait_for_workers(2, timeout=90)
-    yield client
-    client.close()
-    for process in reversed(processes):
-        process.terminate()
-    for process in processes:
-        try:
-            process.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            process.kill()
 
 
 def test_study_on_a_loopback_dask_cluster_equals_the_local_run(loopback_cluster):
