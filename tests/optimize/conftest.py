@@ -50,6 +50,6 @@ def loopback_cluster(tmp_path):
         process.terminate()
     for process in processes:
         try:
-            process.wait(timeout=15)
+            process.wait(timeout=5)
         except subprocess.TimeoutExpired:
             process.kill()
