@@ -23,7 +23,7 @@ import warnings
 
 import numpy as np
 
-from porofilm.optimize.sampler import BayesianSampler, SamplerSettings
+from porofilm.optimize.sampler import BayesianSampler, SamplerSettings, make_sampler
 from porofilm.optimize.space import IntParam
 from porofilm.optimize.study import evaluation_seed
 from porofilm.optimize.test_functions import TEST_OBJECTIVES, TestObjective, objective_minimum, objective_space
@@ -39,7 +39,7 @@ def _sobol_designs(name: str, seed: int, n_init: int) -> list[dict]:
 
 def run_porofilm(name, acquisition, seed, n_init, evals):
     f, space = TestObjective(name), objective_space(name)
-    sampler = BayesianSampler(space, SamplerSettings(acquisition=acquisition, n_init=n_init, noisy=f.noisy), seed)
+    sampler = make_sampler(space, SamplerSettings(acquisition=acquisition, n_init=n_init, noisy=f.noisy), seed)
     units, values, designs, times = [], [], [], []
     for k in range(evals):
         start = time.perf_counter()
@@ -201,7 +201,7 @@ def _large(n_observations: int) -> None:
         designs = [space.from_uniform(u) for u in rng.random((n_observations, space.dim))]
         values = np.array([-f(d, k) for k, d in enumerate(designs)])
         for acquisition in ("logei", "paper-ei"):
-            sampler = BayesianSampler(space, SamplerSettings(acquisition=acquisition, noisy=f.noisy), 0)
+            sampler = make_sampler(space, SamplerSettings(acquisition=acquisition, noisy=f.noisy), 0)
             units = np.array([sampler.unit_of(d) for d in designs])
             elapsed = []
             for k in range(3):

@@ -8,7 +8,7 @@ from scipy.stats import norm
 
 from porofilm.optimize.acquisition import AcquisitionSettings, make_acquisition
 from porofilm.optimize.maximize import maximize_mixed
-from porofilm.optimize.sampler import BayesianSampler, SamplerSettings
+from porofilm.optimize.sampler import SamplerSettings, make_sampler
 from porofilm.optimize.space import DesignSpace, FloatParam, IntParam
 
 DT = torch.float64
@@ -65,7 +65,7 @@ def test_pending_points_give_parallel_workers_different_designs():
     units[:, 0] = np.round(units[:, 0] * 14) / 14
     values = -((units[:, 0] - 0.5) ** 2) - (units[:, 1] - 0.4) ** 2
     for acquisition in ("logei", "ei", "ucb", "paper-ei"):
-        sampler = BayesianSampler(space, SamplerSettings(acquisition=acquisition, n_init=4), seed=0)
+        sampler = make_sampler(space, SamplerSettings(acquisition=acquisition, n_init=4), seed=0)
         first = sampler.propose(12, units, values)
         second = sampler.propose(13, units, values, pending_units=first.unit[None, :])
         third = sampler.propose(14, units, values, pending_units=np.stack([first.unit, second.unit]))
@@ -76,7 +76,7 @@ def test_pending_points_give_parallel_workers_different_designs():
 
 def test_paper_recipe_floors_a_continuous_integer():
     space = DesignSpace((IntParam("n_unit", 1, 15), FloatParam("d_bar", 0.1, 0.9)))
-    sampler = BayesianSampler(space, SamplerSettings(acquisition="paper-ei", n_init=2), seed=1)
+    sampler = make_sampler(space, SamplerSettings(acquisition="paper-ei", n_init=2), seed=1)
     rng = np.random.default_rng(1)
     units = rng.random((8, 2))
     values = np.sin(6 * units[:, 0]) + units[:, 1]

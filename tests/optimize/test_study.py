@@ -124,8 +124,9 @@ def test_resume_after_sigkill_continues_the_study_exactly(tmp_path):
     for number, old in before.items():
         if old.state == TrialState.COMPLETE:  # kept, not evaluated again
             assert after[number].datetime_complete == old.datetime_complete
-        assert after[number].params == old.params
-        assert after[number].user_attrs["seed"] == old.user_attrs["seed"]
+        if old.params:  # a trial killed while its design was proposed has none yet
+            assert after[number].params == old.params
+            assert after[number].user_attrs["seed"] == old.user_attrs["seed"]
 
     reference = optimize(
         SlowBranin(), SPACE, 14, seed=11, direction="minimize", noisy=False, n_init=4, executor=ProcessExecutor(2)
@@ -194,3 +195,15 @@ def test_local_workers_share_the_cores_among_their_numba_threads():
     assert [outcome.value for _, outcome in outcomes] == [float(executor.threads_per_worker)] * 2
     with pytest.raises(InputError, match="threads_per_worker"):
         ProcessExecutor(2, threads_per_worker=0)
+
+
+def test_a_trial_killed_while_its_design_was_proposed_gets_that_design_on_resume(tmp_path):
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    kwargs = dict(seed=4, direction="minimize", noisy=False, n_init=3, study_name="s")
+    optimize(SlowBranin(), SPACE, 5, storage=url, **kwargs)
+    study = optuna.load_study(study_name="s", storage=url)
+    study.ask()  # trial 5 RUNNING without params, as when the optimizer dies inside the proposal
+    assert study.trials[5].state == TrialState.RUNNING and not study.trials[5].params
+    resumed = optimize(SlowBranin(), SPACE, 7, storage=url, **kwargs)
+    reference = optimize(SlowBranin(), SPACE, 7, **{**kwargs, "study_name": None})
+    assert _summary(resumed.trials) == _summary(reference.trials)

@@ -22,6 +22,8 @@ _EXPORTS = {
     "open_storage": "porofilm.optimize.study",
     "BayesianSampler": "porofilm.optimize.sampler",
     "SamplerSettings": "porofilm.optimize.sampler",
+    "SeedRecipeSampler": "porofilm.optimize.sampler",
+    "make_sampler": "porofilm.optimize.sampler",
     "ACQUISITIONS": "porofilm.optimize.sampler",
     "InlineExecutor": "porofilm.optimize.executors",
     "ProcessExecutor": "porofilm.optimize.executors",

@@ -1,4 +1,27 @@
-"""Choosing the next design: a scrambled Sobol start, then GP-based Bayesian optimization.
+"""Choosing the next design: Optuna samplers with a scrambled Sobol start, then GP-based BO.
+
+Two samplers, both ``optuna.samplers.BaseSampler``: :class:`BayesianSampler` (porofilm's
+acquisitions ``logei``, ``ei``, ``ucb``) and :class:`SeedRecipeSampler` (``paper-ei``,
+``paper-ucb``, the seed study's recipe). Either works in a user's own Optuna code::
+
+    sampler = BayesianSampler(space, SamplerSettings(n_init=8, noisy=False), seed=0)
+    study = optuna.create_study(sampler=sampler, direction="minimize")
+    study.optimize(f, n_trials=30)  # f suggests the space's parameters
+
+and porofilm's study loop (:func:`porofilm.optimize.optimize`) uses them the same way, through
+``study.ask``. A sampler keeps no state between trials: the design of trial k is a function
+of the seed, the space, k and the study's trials, so any process that reads the same study
+proposes the same design.
+
+Schedule. With ``concurrency`` c, trial k conditions on the COMPLETE trials numbered k - c
+and below as observations, and on the trials numbered k - c + 1 .. k - 1, as well as any
+earlier trial still RUNNING, as pending points (BoTorch ``X_pending``; no constant liar).
+porofilm's loop sets c to its number of evaluations at once and waits for trial k - c
+before it asks for trial k, which makes a study independent of timing. In a plain
+``study.optimize`` with one job (c = 1) every earlier trial is finished.
+
+Each sampled trial gets the user attrs ``phase`` ("sobol" or "bo") and, in the seed recipe,
+``relaxed_NAME`` for each integer parameter (the continuous value its design floored).
 
 Coordinates. Every evaluated design is kept as a point u of the unit cube:
 - porofilm's acquisitions (``logei``, ``ei``, ``ucb``) put an integer parameter on the grid
@@ -17,20 +40,29 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+import optuna
 import torch
+from optuna.distributions import BaseDistribution, FloatDistribution, IntDistribution
+from optuna.samplers import BaseSampler, RandomSampler
+from optuna.study import StudyDirection
+from optuna.trial import FrozenTrial, TrialState
 from scipy.stats import qmc
 from threadpoolctl import threadpool_limits
 
+from porofilm.errors import InputError
 from porofilm.optimize.acquisition import AcquisitionSettings, make_acquisition
 from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate
 from porofilm.optimize.maximize import maximize_mixed
-from porofilm.optimize.space import DesignSpace, IntParam
+from porofilm.optimize.space import DesignSpace, FloatParam, IntParam
+from porofilm.torch_threads import torch_threads as using_torch_threads
 from porofilm.validation import check_choice, check_int_range, check_non_negative
 
 ACQUISITIONS = ("logei", "ei", "ucb", "paper-ei", "paper-ucb")
+RELAXED_PREFIX = "relaxed_"
 
 
 @dataclass(frozen=True)
@@ -82,61 +114,183 @@ class SamplerSettings:
 
 @dataclass(frozen=True)
 class Proposal:
-    """A design to evaluate, its unit-cube point (relaxed in the seed recipe) and its phase."""
+    """A design to evaluate, its unit-cube point (shape (d,), relaxed in the seed recipe) and its phase."""
 
     design: dict[str, int | float]
     unit: np.ndarray
     phase: str
 
 
-class BayesianSampler:
-    """Proposes designs for a space; stateless between calls, so any history gives one answer."""
+def space_distributions(space: DesignSpace) -> dict[str, BaseDistribution]:
+    """The Optuna distributions of a design space, in its column order."""
+    return {
+        p.name: IntDistribution(p.low, p.high) if isinstance(p, IntParam) else FloatDistribution(p.low, p.high)
+        for p in space.params
+    }
 
-    def __init__(self, space: DesignSpace, settings: SamplerSettings, seed: int = 0):
+
+def _supported(distribution: BaseDistribution) -> bool:
+    if isinstance(distribution, IntDistribution):
+        return not distribution.log and distribution.step == 1
+    if isinstance(distribution, FloatDistribution):
+        return not distribution.log and distribution.step is None and distribution.high > distribution.low
+    return False
+
+
+def _space_of(distributions: Mapping[str, BaseDistribution]) -> DesignSpace | None:
+    params = []
+    for name, d in distributions.items():
+        if not _supported(d) or not name.isidentifier():
+            continue
+        params.append(IntParam(name, int(d.low), int(d.high)) if isinstance(d, IntDistribution) else FloatParam(name, d.low, d.high))
+    return DesignSpace(tuple(params)) if params else None
+
+
+def _set_user_attr(study: optuna.Study, trial: FrozenTrial, key: str, value: object) -> None:
+    # Optuna gives a sampler only the FrozenTrial; its own samplers record per-trial state
+    # through the storage in the same way.
+    study._storage.set_trial_user_attr(trial._trial_id, key, value)
+
+
+class _DesignSampler(BaseSampler):
+    """What both samplers share: the search space, the schedule, the Sobol start, the GP fit.
+
+    space: the design space (its parameter order fixes the Sobol columns), or None to use
+        the parameters every finished trial suggested, sorted by name (a trial before the
+        first finished one is drawn uniformly at random). Parameters outside the space, and
+        log, stepped or categorical ones, are drawn uniformly at random (seeded by the
+        sampler seed and trial number).
+    settings: :class:`SamplerSettings`; seed: the study seed (Sobol scrambling, fit and
+        acquisition seeds); concurrency: c of the schedule (module docstring), >= 1.
+    torch_threads: torch threads while fitting and proposing (restored after; None leaves
+        torch alone). The default, 1, makes the designs independent of the host's core
+        count (a sum over threads rounds differently) and is fastest for small GPs.
+    """
+
+    _paper = False
+
+    def __init__(
+        self,
+        space: DesignSpace | None = None,
+        settings: SamplerSettings | None = None,
+        seed: int = 0,
+        *,
+        concurrency: int = 1,
+        torch_threads: int | None = 1,
+    ) -> None:
+        settings = settings if settings is not None else self._default_settings()
+        if not isinstance(settings, SamplerSettings):
+            raise InputError("settings", settings, "must be a SamplerSettings")
+        if settings.paper != self._paper:
+            allowed = "paper-ei or paper-ucb" if self._paper else "logei, ei or ucb"
+            raise InputError("acquisition", settings.acquisition, f"{type(self).__name__} takes {allowed}")
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise InputError("seed", seed, "must be an integer >= 0")
+        if space is not None and not isinstance(space, DesignSpace):
+            raise InputError("space", space, "must be a DesignSpace or None")
         self.space = space
         self.settings = settings
         self.seed = int(seed)
+        self.concurrency = check_int_range("concurrency", concurrency, 1, 1 << 20)
+        self.torch_threads = None if torch_threads is None else check_int_range("torch_threads", torch_threads, 1, 4096)
         self.gp_settings = GPSettings(paper=settings.paper, noisy=settings.noisy, fit_restarts=settings.fit_restarts)
         self.acq_settings = AcquisitionSettings(kind=settings.kind, xi=settings.xi, kappa=settings.kappa)
-        if settings.paper:
-            self._scale = torch.tensor(
-                [p.high - p.low + (1 if isinstance(p, IntParam) else 0) for p in space.params], dtype=DTYPE
+        self._bound: dict[DesignSpace, _DesignSampler] = {}
+        if space is not None:
+            self._scale, self._integer_columns, self._integer_grid = self._coordinates(space)
+
+    @staticmethod
+    def _default_settings() -> SamplerSettings:
+        return SamplerSettings()
+
+    def _coordinates(self, space: DesignSpace) -> tuple[torch.Tensor, tuple[int, ...], torch.Tensor]:
+        return torch.ones(space.dim, dtype=DTYPE), space.integer_columns, torch.as_tensor(space.integer_grid_unit(), dtype=DTYPE)
+
+    def _for(self, space: DesignSpace) -> _DesignSampler:
+        if self.space == space:
+            return self
+        if space not in self._bound:
+            self._bound[space] = type(self)(
+                space, self.settings, self.seed, concurrency=self.concurrency, torch_threads=self.torch_threads
             )
-            self._integer_columns: tuple[int, ...] = ()
-            self._integer_grid = torch.zeros(1, 0, dtype=DTYPE)
-        else:
-            self._scale = torch.ones(space.dim, dtype=DTYPE)
-            self._integer_columns = space.integer_columns
-            self._integer_grid = torch.as_tensor(space.integer_grid_unit(), dtype=DTYPE)
+        return self._bound[space]
+
+    # -- the Optuna protocol -----------------------------------------------------------
+    def infer_relative_search_space(self, study: optuna.Study, trial: FrozenTrial) -> dict[str, BaseDistribution]:
+        if self.space is not None:
+            return space_distributions(self.space)
+        inferred = optuna.search_space.intersection_search_space(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+        return {name: d for name, d in inferred.items() if _supported(d) and name.isidentifier()}
+
+    def sample_relative(
+        self, study: optuna.Study, trial: FrozenTrial, search_space: dict[str, BaseDistribution]
+    ) -> dict[str, int | float]:
+        if len(study.directions) > 1:
+            raise InputError("study", study.study_name, f"{type(self).__name__} optimizes a single objective")
+        if "fixed_params" in trial.system_attrs:
+            return {}  # an enqueued trial: its design is given
+        space = self.space if self.space is not None else _space_of(search_space)
+        if space is None or set(space.names) <= set(trial.params):
+            return {}  # nothing to model, or a trial whose design is already recorded
+        sampler = self._for(space)
+        units, values, pending = sampler.history(study, trial.number)
+        proposal = sampler.propose(trial.number, units, values, pending)
+        _set_user_attr(study, trial, "phase", proposal.phase)
+        for name, value in sampler.relaxed_values(proposal).items():
+            _set_user_attr(study, trial, RELAXED_PREFIX + name, value)
+        return proposal.design
+
+    def sample_independent(
+        self, study: optuna.Study, trial: FrozenTrial, param_name: str, param_distribution: BaseDistribution
+    ) -> object:
+        seed = int(np.random.SeedSequence([self.seed, trial.number, *param_name.encode()]).generate_state(1)[0])
+        return RandomSampler(seed=seed).sample_independent(study, trial, param_name, param_distribution)
+
+    # -- the study's history -----------------------------------------------------------
+    def history(self, study: optuna.Study, number: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """What trial ``number`` conditions on under the schedule (module docstring).
+
+        Returns the (n, d) unit points and (n,) values of the observations (maximization
+        sign: negated for a minimized study) and the (p, d) pending unit points (or None).
+        Trials whose params do not cover the space are left out.
+        """
+        space = self.space
+        sign = -1.0 if study.direction == StudyDirection.MINIMIZE else 1.0
+        units, values, pending = [], [], []
+        for t in study.get_trials(deepcopy=False):
+            if t.number >= number or not set(space.names) <= set(t.params):
+                continue
+            design = {name: t.params[name] for name in space.names}
+            if t.number <= number - self.concurrency and t.state == TrialState.COMPLETE:
+                units.append(self.unit_of(design, t.user_attrs))
+                values.append(sign * float(t.value))
+            elif t.number > number - self.concurrency or t.state in (TrialState.RUNNING, TrialState.WAITING):
+                pending.append(self.unit_of(design, t.user_attrs))
+        return (
+            np.array(units, dtype=float).reshape(-1, space.dim),
+            np.array(values, dtype=float),
+            np.array(pending, dtype=float).reshape(-1, space.dim) if pending else None,
+        )
+
+    def trial_unit(self, trial: FrozenTrial) -> np.ndarray:
+        """The unit point, shape (d,), of a trial's design (relaxed values from its user attrs)."""
+        return self.unit_of({name: trial.params[name] for name in self.space.names}, trial.user_attrs)
 
     # -- coordinates -------------------------------------------------------------------
-    def unit_of(self, design: dict[str, int | float], relaxed: dict[str, float] | None = None) -> np.ndarray:
-        """The unit-cube point of an evaluated design (the relaxed values in the seed recipe)."""
-        if self.settings.paper:
-            u = []
-            for p in self.space.params:
-                if isinstance(p, IntParam):
-                    value = relaxed[p.name] if relaxed and p.name in relaxed else design[p.name] + 0.5
-                    u.append((value - p.low) / (p.high - p.low + 1))
-                else:
-                    u.append(p.to_unit(design[p.name]))
-            return np.array(u, dtype=float)
+    def unit_of(self, design: Mapping[str, int | float], attrs: Mapping[str, object] | None = None) -> np.ndarray:
+        """The unit-cube point, shape (d,), of an evaluated design."""
         return self.space.to_unit(design)
 
     def relaxed_values(self, proposal: Proposal) -> dict[str, float]:
         """The continuous values of the integer parameters in the seed recipe (else empty)."""
-        if not self.settings.paper:
-            return {}
-        return {
-            p.name: float(p.low + proposal.unit[i] * (p.high - p.low + 1))
-            for i, p in enumerate(self.space.params)
-            if isinstance(p, IntParam)
-        }
+        return {}
 
-    def _design_from_unit(self, u: np.ndarray) -> dict[str, int | float]:
-        if self.settings.paper:
-            return self.space.from_uniform(np.clip(u, 0.0, 1.0 - 1e-12))
-        return self.space.from_unit(u)
+    def _sobol_unit(self, u: np.ndarray, design: dict[str, int | float]) -> np.ndarray:
+        return self.space.to_unit(design)
+
+    def _design_and_unit(self, u: np.ndarray) -> tuple[dict[str, int | float], np.ndarray]:
+        design = self.space.from_unit(u)
+        return design, self.space.to_unit(design)
 
     # -- proposals ---------------------------------------------------------------------
     def sobol_point(self, index: int) -> Proposal:
@@ -144,12 +298,7 @@ class BayesianSampler:
         count = 1 << max(0, math.ceil(math.log2(index + 1)))
         u = qmc.Sobol(self.space.dim, scramble=True, seed=self.seed).random(count)[index]
         design = self.space.from_uniform(u)
-        unit = u.copy() if self.settings.paper else self.space.to_unit(design)
-        if self.settings.paper:
-            for i, p in enumerate(self.space.params):
-                if not isinstance(p, IntParam):
-                    unit[i] = p.to_unit(design[p.name])
-        return Proposal(design=design, unit=unit, phase="sobol")
+        return Proposal(design=design, unit=self._sobol_unit(u, design), phase="sobol")
 
     def propose(
         self,
@@ -168,24 +317,30 @@ class BayesianSampler:
             return self.sobol_point(number)
         # One BLAS thread: L-BFGS-B's many small BLAS calls otherwise fight torch's threads
         # for the cores and run several times slower.
-        with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"):
+        with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"), using_torch_threads(self.torch_threads):
             # BoTorch's advice to prefer LogEI over EI, and jitter notices: both expected here.
             warnings.simplefilter("ignore")
             return self._propose_bo(number, observed_units, observed_values, pending_units)
 
+    @property
+    def _n_incumbents(self) -> int:
+        return self.settings.n_incumbents
+
+    def _incumbent_scores(self, model, train_x: torch.Tensor, observed_values: np.ndarray) -> torch.Tensor:
+        if self.settings.noisy:
+            with torch.no_grad():
+                return model.posterior(train_x).mean.reshape(-1)
+        return torch.as_tensor(observed_values, dtype=DTYPE)
+
     def _propose_bo(self, number, observed_units, observed_values, pending_units) -> Proposal:
         model = self.fit(observed_units, observed_values, number)
         scale = self._scale
-        train_x = torch.as_tensor(observed_units, dtype=DTYPE) * scale
-        if self.settings.noisy and not self.settings.paper:
-            with torch.no_grad():
-                scores = model.posterior(train_x).mean.reshape(-1)
-        else:
-            scores = torch.as_tensor(observed_values, dtype=DTYPE)
+        train_x = torch.as_tensor(np.asarray(observed_units), dtype=DTYPE) * scale
+        scores = self._incumbent_scores(model, train_x, observed_values)
         best_f = float(scores.max())
         incumbents = None
-        if self.settings.n_incumbents and not self.settings.paper:
-            top = scores.topk(min(self.settings.n_incumbents, scores.numel())).indices
+        if self._n_incumbents:
+            top = scores.topk(min(self._n_incumbents, scores.numel())).indices
             incumbents = train_x[top]
         pending = None
         if pending_units is not None and len(pending_units):
@@ -203,22 +358,16 @@ class BayesianSampler:
             exclude=pending,
             incumbents=incumbents,
         )
-        unit = (x / scale).numpy()
-        design = self._design_from_unit(unit)
-        if not self.settings.paper:
-            unit = self.space.to_unit(design)
+        design, unit = self._design_and_unit((x / scale).numpy())
         return Proposal(design=design, unit=unit, phase="bo")
 
     def fit(self, observed_units: np.ndarray, observed_values: np.ndarray, number: int = 0):
         """The fitted GP on (n, d) unit points and (n,) values (maximization)."""
-        with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"):
+        with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"), using_torch_threads(self.torch_threads):
             warnings.simplefilter("ignore")
-            return self._fit(observed_units, observed_values, number)
-
-    def _fit(self, observed_units, observed_values, number):
-        train_x = torch.as_tensor(np.asarray(observed_units), dtype=DTYPE) * self._scale
-        train_y = torch.as_tensor(np.asarray(observed_values, dtype=float), dtype=DTYPE).reshape(-1, 1)
-        return fit_surrogate(train_x, train_y, self.gp_settings, seed=self.seed + number)
+            train_x = torch.as_tensor(np.asarray(observed_units), dtype=DTYPE) * self._scale
+            train_y = torch.as_tensor(np.asarray(observed_values, dtype=float), dtype=DTYPE).reshape(-1, 1)
+            return fit_surrogate(train_x, train_y, self.gp_settings, seed=self.seed + number)
 
     def best_index(self, observed_units: np.ndarray, observed_values: np.ndarray) -> int:
         """Index of the best evaluated design: by posterior mean when noisy, else observed value."""
@@ -237,3 +386,81 @@ class BayesianSampler:
         x = torch.as_tensor(np.asarray(observed_units)[index : index + 1], dtype=DTYPE) * self._scale
         with torch.no_grad():
             return float(model.posterior(x).mean)
+
+
+class BayesianSampler(_DesignSampler):
+    """porofilm's GP sampler (acquisitions ``logei``, ``ei``, ``ucb``) as an Optuna sampler.
+
+    An integer parameter sits on the grid u = (k - low) / (high - low) of the unit cube and its
+    values are enumerated exactly when the acquisition is maximized. When noisy, f* is the
+    best posterior mean at the evaluated designs, else the best observed value; the three
+    best designs' neighbourhoods are searched as well. Arguments: see the base class
+    (space, settings, seed, concurrency).
+    """
+
+
+class SeedRecipeSampler(_DesignSampler):
+    """The seed study's recipe (bayes_opt; acquisitions ``paper-ei``, ``paper-ucb``) as an Optuna sampler.
+
+    An integer parameter is relaxed: a continuous value v in [low, high + 1) is proposed, the
+    design uses floor(v), and the GP sees v (kept as the trial's ``relaxed_NAME`` user attr;
+    a trial without it counts as k + 0.5). The GP models raw coordinates (u times each
+    parameter's span) with one length scale and a fixed noise of 1e-6; f* is the best
+    observed value, and no incumbent neighbourhood is searched. Arguments: see the base class.
+    """
+
+    _paper = True
+
+    @staticmethod
+    def _default_settings() -> SamplerSettings:
+        return SamplerSettings(acquisition="paper-ei")
+
+    def _coordinates(self, space):
+        scale = torch.tensor([p.high - p.low + (1 if isinstance(p, IntParam) else 0) for p in space.params], dtype=DTYPE)
+        return scale, (), torch.zeros(1, 0, dtype=DTYPE)
+
+    def unit_of(self, design, attrs=None):
+        attrs = attrs or {}
+        u = []
+        for p in self.space.params:
+            if isinstance(p, IntParam):
+                value = attrs.get(RELAXED_PREFIX + p.name, design[p.name] + 0.5)
+                u.append((float(value) - p.low) / (p.high - p.low + 1))
+            else:
+                u.append(p.to_unit(design[p.name]))
+        return np.array(u, dtype=float)
+
+    def relaxed_values(self, proposal):
+        return {
+            p.name: float(p.low + proposal.unit[i] * (p.high - p.low + 1))
+            for i, p in enumerate(self.space.params)
+            if isinstance(p, IntParam)
+        }
+
+    def _sobol_unit(self, u, design):
+        unit = u.copy()
+        for i, p in enumerate(self.space.params):
+            if not isinstance(p, IntParam):
+                unit[i] = p.to_unit(design[p.name])
+        return unit
+
+    def _design_and_unit(self, u):
+        return self.space.from_uniform(np.clip(u, 0.0, 1.0 - 1e-12)), u
+
+    _n_incumbents = 0
+
+    def _incumbent_scores(self, model, train_x, observed_values):
+        return torch.as_tensor(observed_values, dtype=DTYPE)
+
+
+def make_sampler(
+    space: DesignSpace | None,
+    settings: SamplerSettings,
+    seed: int = 0,
+    *,
+    concurrency: int = 1,
+    torch_threads: int | None = 1,
+) -> BayesianSampler | SeedRecipeSampler:
+    """The sampler of ``settings.acquisition``: the seed recipe for ``paper-*``, else porofilm's."""
+    cls = SeedRecipeSampler if settings.paper else BayesianSampler
+    return cls(space, settings, seed, concurrency=concurrency, torch_threads=torch_threads)

@@ -8,15 +8,20 @@ the objective's info (e.g. ``run_dir``).
 Seeds. Trial ``k`` of a study with seed ``s`` is evaluated with the seed
 ``numpy.random.SeedSequence([s, k]).generate_state(1)[0]``, an integer in [0, 2^32).
 
+Designs. The study's sampler (:mod:`porofilm.optimize.sampler`, an Optuna sampler) proposes
+each trial's design when the loop asks the study for a trial; the loop only decides when to ask.
+
 Schedule. With ``c`` evaluations allowed at once, the design of trial k (past the Sobol
 start) conditions on the finished trials numbered k - c and below as observations and on
-trials k - c + 1 .. k - 1 as pending points, waiting, if need be, for trial k - c to finish.
-A study therefore gets the same designs, seeds and values whatever the executor, the timing,
-or how often it was interrupted and resumed: only ``c`` and the seed matter.
+trials k - c + 1 .. k - 1 as pending points; the loop waits, if need be, for trial k - c to
+finish before it asks for trial k. A study therefore gets the same designs, seeds and values
+whatever the executor, the timing, or how often it was interrupted and resumed: only ``c``
+and the seed matter.
 
 Resume. Opening an existing study continues it: finished trials are kept, trials left
 RUNNING (or WAITING) by a crashed or killed process are evaluated again with their recorded
-design and seed, and new trials are added until the study holds ``budget`` trials.
+design and seed (a trial whose process died while its design was being proposed gets that
+proposal again), and new trials are added until the study holds ``budget`` trials.
 """
 
 from __future__ import annotations
@@ -28,19 +33,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import optuna
-from optuna.distributions import FloatDistribution, IntDistribution
 from optuna.trial import FrozenTrial, TrialState
 
 from porofilm.errors import InputError
 from porofilm.evaluation import Objective
 from porofilm.optimize.executors import InlineExecutor, Outcome, ProcessExecutor
-from porofilm.optimize.sampler import ACQUISITIONS, BayesianSampler, SamplerSettings
+from porofilm.optimize.sampler import (
+    ACQUISITIONS,
+    BayesianSampler,
+    SamplerSettings,
+    SeedRecipeSampler,
+    make_sampler,
+    space_distributions,
+)
 from porofilm.optimize.space import DesignSpace, IntParam
 from porofilm.validation import check_choice, check_int_range, check_positive
 from porofilm.torch_threads import torch_threads as using_torch_threads
 
 DIRECTIONS = ("maximize", "minimize")
-RELAXED_PREFIX = "relaxed_"
 
 
 def evaluation_seed(study_seed: int, number: int) -> int:
@@ -89,17 +99,9 @@ class OptimizationResult:
 
 @dataclass
 class _Record:
-    design: dict[str, int | float]
-    unit: np.ndarray
+    design: dict[str, int | float] | None
     state: TrialState
     value: float | None = None
-
-
-def _distributions(space: DesignSpace) -> dict[str, optuna.distributions.BaseDistribution]:
-    return {
-        p.name: IntDistribution(p.low, p.high) if isinstance(p, IntParam) else FloatDistribution(p.low, p.high)
-        for p in space.params
-    }
 
 
 def _json_safe(value: object) -> object:
@@ -153,28 +155,26 @@ def optimize(
     if timeout_s is not None:
         check_positive("timeout_s", timeout_s, "s")
     settings = SamplerSettings(acquisition=acquisition, n_init=n_init, xi=xi, kappa=kappa, noisy=noisy)
-    sampler = BayesianSampler(space, settings, seed)
+    if executor is None:
+        executor = InlineExecutor() if workers == 1 and timeout_s is None else ProcessExecutor(workers)
+    sampler = make_sampler(space, settings, seed, concurrency=executor.capacity, torch_threads=torch_threads)
     sign = 1.0 if direction == "maximize" else -1.0
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(
-        storage=open_storage(storage),
-        study_name=study_name,
-        direction=direction,
-        load_if_exists=True,
-        sampler=optuna.samplers.RandomSampler(seed=seed),
-    )
-    _check_and_set_attrs(study, space, acquisition, seed, direction, study_attrs)
-
-    if executor is None:
-        executor = InlineExecutor() if workers == 1 and timeout_s is None else ProcessExecutor(workers)
-    owned = executor
     try:
+        study = optuna.create_study(
+            storage=open_storage(storage),
+            study_name=study_name,
+            direction=direction,
+            load_if_exists=True,
+            sampler=sampler,
+        )
+        _check_and_set_attrs(study, space, acquisition, seed, direction, study_attrs)
         with using_torch_threads(torch_threads):
             _run(study, objective, space, sampler, executor, budget, seed, sign, timeout_s, on_progress)
-            return _result(study, space, sampler, sign)
+            return _result(study, sampler, sign)
     finally:
-        owned.close()
+        executor.close()
 
 
 def _check_and_set_attrs(study, space, acquisition, seed, direction, study_attrs) -> None:
@@ -194,8 +194,27 @@ def _check_and_set_attrs(study, space, acquisition, seed, direction, study_attrs
             study.set_user_attr(key, _json_safe(value))
 
 
+def _reopen(study: optuna.Study, frozen: FrozenTrial) -> optuna.trial.Trial:
+    """A RUNNING trial left by an interrupted process, to be evaluated again and told.
+
+    Optuna has no public way to take over a trial another process started; this is the one
+    place that uses the trial's storage id.
+    """
+    return optuna.trial.Trial(study, frozen._trial_id)
+
+
+def _suggest_design(trial: optuna.trial.Trial, space: DesignSpace) -> dict[str, int | float]:
+    """The trial's design: its recorded params, else the sampler's proposal for it."""
+    return space.check(
+        {
+            p.name: trial.suggest_int(p.name, p.low, p.high) if isinstance(p, IntParam) else trial.suggest_float(p.name, p.low, p.high)
+            for p in space.params
+        }
+    )
+
+
 def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout_s, on_progress) -> None:
-    distributions = _distributions(space)
+    distributions = space_distributions(space)
     for frozen in study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
         study.ask(distributions)  # a trial enqueued just before a crash: run it now
     records: dict[int, _Record] = {}
@@ -203,13 +222,17 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
     rerun: list[int] = []
     for frozen in study.get_trials(deepcopy=False):
         design = space.check(frozen.params) if frozen.params else None
-        relaxed = {k.removeprefix(RELAXED_PREFIX): v for k, v in frozen.user_attrs.items() if k.startswith(RELAXED_PREFIX)}
-        unit = sampler.unit_of(design, relaxed) if design else np.full(space.dim, np.nan)
         value = sign * frozen.value if frozen.state == TrialState.COMPLETE else None
-        records[frozen.number] = _Record(design, unit, frozen.state, value)
         if frozen.state == TrialState.RUNNING:
+            # Its recorded design, or, when the process died while proposing it, the proposal
+            # again (the same: trials up to number - c were finished then and still are).
+            trial = _reopen(study, frozen)
+            design = _suggest_design(trial, space)
+            if "seed" not in frozen.user_attrs:
+                trial.set_user_attr("seed", evaluation_seed(seed, frozen.number))
             rerun.append(frozen.number)
-            trials[frozen.number] = optuna.trial.Trial(study, frozen._trial_id)
+            trials[frozen.number] = trial
+        records[frozen.number] = _Record(design, frozen.state, value)
     next_number = len(records)
     capacity = executor.capacity
     running: dict[int, float] = {}
@@ -239,22 +262,12 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
                     records[j].state in (TrialState.RUNNING, TrialState.WAITING) for j in range(number - capacity + 1)
                 ):
                     break  # wait for trial number - capacity so the design is schedule-independent
-                observed = [records[j] for j in range(number - capacity + 1) if records[j].state == TrialState.COMPLETE]
-                pending = [records[j].unit for j in range(max(0, number - capacity + 1), number)]
-                proposal = sampler.propose(
-                    number,
-                    np.array([r.unit for r in observed]).reshape(-1, space.dim),
-                    np.array([r.value for r in observed]),
-                    np.array(pending).reshape(-1, space.dim) if pending else None,
-                )
-                attrs = {"seed": evaluation_seed(seed, number), "phase": proposal.phase}
-                attrs.update({RELAXED_PREFIX + k: v for k, v in sampler.relaxed_values(proposal).items()})
-                study.enqueue_trial(proposal.design, user_attrs=attrs)
-                trial = study.ask(distributions)
+                trial = study.ask(distributions)  # the sampler proposes trial ``number``'s design
                 if trial.number != number:
                     raise RuntimeError(f"study {study.study_name!r} is being written by another process")
+                trial.set_user_attr("seed", evaluation_seed(seed, number))
                 trials[number] = trial
-                records[number] = _Record(proposal.design, proposal.unit, TrialState.RUNNING)
+                records[number] = _Record(space.check(trial.params), TrialState.RUNNING)
                 next_number += 1
             else:
                 break
@@ -295,20 +308,12 @@ def _tell(study, trial, record: _Record, outcome: Outcome, sign: float) -> None:
         record.state = TrialState.FAIL
 
 
-def _result(study, space, sampler: BayesianSampler, sign: float) -> OptimizationResult:
+def _result(study, sampler: BayesianSampler | SeedRecipeSampler, sign: float) -> OptimizationResult:
     trials = study.get_trials(deepcopy=False)
     complete = [t for t in trials if t.state == TrialState.COMPLETE]
     if not complete:
         return OptimizationResult(None, math.nan, None, trials, study)
-    units = np.array(
-        [
-            sampler.unit_of(
-                space.check(t.params),
-                {k.removeprefix(RELAXED_PREFIX): v for k, v in t.user_attrs.items() if k.startswith(RELAXED_PREFIX)},
-            )
-            for t in complete
-        ]
-    )
+    units = np.array([sampler.trial_unit(t) for t in complete])
     values = np.array([sign * t.value for t in complete])
     index = sampler.best_index(units, values)
     best_value = float(values[index])
