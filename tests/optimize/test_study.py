@@ -197,9 +197,10 @@ def test_local_workers_share_the_cores_among_their_numba_threads():
         ProcessExecutor(2, threads_per_worker=0)
 
 
-def test_a_trial_killed_while_its_design_was_proposed_gets_that_design_on_resume(tmp_path):
+@pytest.mark.parametrize("acquisition", ["logei", "paper-ei"])
+def test_a_trial_killed_while_its_design_was_proposed_gets_that_design_on_resume(tmp_path, acquisition):
     url = f"sqlite:///{tmp_path / 'study.db'}"
-    kwargs = dict(seed=4, direction="minimize", noisy=False, n_init=3, study_name="s")
+    kwargs = dict(acquisition=acquisition, seed=4, direction="minimize", noisy=False, n_init=3, study_name="s")
     optimize(SlowBranin(), SPACE, 5, storage=url, **kwargs)
     study = optuna.load_study(study_name="s", storage=url)
     study.ask()  # trial 5 RUNNING without params, as when the optimizer dies inside the proposal
@@ -207,3 +208,5 @@ def test_a_trial_killed_while_its_design_was_proposed_gets_that_design_on_resume
     resumed = optimize(SlowBranin(), SPACE, 7, storage=url, **kwargs)
     reference = optimize(SlowBranin(), SPACE, 7, **{**kwargs, "study_name": None})
     assert _summary(resumed.trials) == _summary(reference.trials)
+    relaxed = [t.user_attrs.get("relaxed_n_unit") for t in resumed.trials]
+    assert relaxed == [t.user_attrs.get("relaxed_n_unit") for t in reference.trials]
