@@ -24,3 +24,7 @@ class SimulationError(RuntimeError):
 
 class ClusterStartError(RuntimeError):
     """A batch cluster gave no worker within its start time limit; the study was not begun."""
+
+
+class SchedulerUnreachableError(RuntimeError):
+    """A well-formed Dask scheduler address that answered no connection within the time limit."""

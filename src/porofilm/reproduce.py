@@ -65,13 +65,32 @@ PLANS = {
 
 Progress = Callable[[str], None]
 
+DEFAULT_WORKERS = 2
+"""Evaluations at once unless told otherwise: fixed rather than the core count, because a
+Bayesian study's designs depend on how many run at once, and the same command should give
+the same study on every machine."""
 
-def _executor(workers: int, dask_scheduler: str | None):
+
+def _executor(workers: int, threads: int | None, dask_scheduler: str | None):
     from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
 
     if dask_scheduler is not None:
-        return DaskExecutor.connect(dask_scheduler, capacity=workers if workers > 1 else None)
-    return ProcessExecutor(workers)
+        return DaskExecutor.connect(dask_scheduler, capacity=workers)
+    return ProcessExecutor(workers, threads_per_worker=threads)
+
+
+def trial_lines(study: str, say: Progress):
+    """An ``on_progress`` callback of :func:`porofilm.optimize.optimize` that says one line
+    per finished trial: its design, N_bio, wall time and the best so far."""
+
+    def on_progress(state) -> None:
+        for trial in state.finished:
+            design = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in trial.design.items())
+            result = f"N_bio {trial.value:g}" if trial.value is not None else f"failed: {trial.error}"
+            best = "-" if state.best_value is None else f"{state.best_value:g}"
+            say(f"{study} trial {trial.number + 1}/{state.budget} ({design}): {result} in {trial.wall_s:.1f} s; best {best}")
+
+    return on_progress
 
 
 def _sweep_values(low: float, high: float, count: int, integer: bool) -> tuple:
@@ -84,8 +103,10 @@ def _sweep_values(low: float, high: float, count: int, integer: bool) -> tuple:
 
 
 def run_studies(plan: ReproductionPlan, out: Path, storage: str, workers: int, dask_scheduler: str | None,
-                seed: int, say: Progress) -> dict[str, object]:
-    """Run (or resume) every Bayesian study of the plan; returns results by study name."""
+                seed: int, say: Progress, threads: int | None = None) -> dict[str, object]:
+    """Run (or resume) every Bayesian study of the plan; returns results by study name.
+    ``threads``: kernel threads of each evaluation (default: the cores divided among the
+    ``workers``)."""
     from porofilm.objective import family_objective
     from porofilm.optimize import family_space, optimize
 
@@ -93,12 +114,12 @@ def run_studies(plan: ReproductionPlan, out: Path, storage: str, workers: int, d
     for study in plan.studies:
         say(f"study {study.name}: {study.budget} trials")
         objective = family_objective(study.family, steps=plan.steps, out_root=out / "runs", scenario=plan.scenario)
-        executor = _executor(workers, dask_scheduler)
+        executor = _executor(workers, threads, dask_scheduler)
         try:
             results[study.name] = optimize(
                 objective, family_space(study.family), study.budget, acquisition=study.acquisition, seed=seed,
                 storage=storage, workers=executor.capacity, study_name=study.name, n_init=plan.n_init,
-                executor=executor,
+                executor=executor, on_progress=trial_lines(study.name, say),
                 study_attrs={"family": study.family, "steps": plan.steps, "objective_kind": "family",
                              "scale": plan.scale},
             )
@@ -109,8 +130,11 @@ def run_studies(plan: ReproductionPlan, out: Path, storage: str, workers: int, d
     return results
 
 
-def run_sweeps(plan: ReproductionPlan, out: Path, storage: str, results: dict, seed: int, say: Progress) -> None:
-    """Characterization sweeps around each family's best design, and the paper's controls."""
+def run_sweeps(plan: ReproductionPlan, out: Path, storage: str, results: dict, seed: int, say: Progress,
+               workers: int | None = DEFAULT_WORKERS, threads: int | None = None,
+               dask_scheduler: str | None = None) -> None:
+    """Characterization sweeps around each family's best design, and the paper's controls,
+    ``workers`` runs at once."""
     from porofilm.analysis.characterize import characterize
     from porofilm.analysis.design_space import family_bounds
     from porofilm.objective import family_objective
@@ -134,11 +158,17 @@ def run_sweeps(plan: ReproductionPlan, out: Path, storage: str, results: dict, s
         name = f"characterize-{family}-{label}-{sweep[0]}"
         say(f"sweep {name}: {len(sweep[1])} designs")
         objective = family_objective(family, steps=plan.steps, out_root=out / "runs", scenario=plan.scenario)
-        characterize(objective, family, fixed, sweep, storage, name, seed=seed)
+        executor = _executor(workers, threads, dask_scheduler)
+        try:
+            characterize(objective, family, fixed, sweep, storage, name, seed=seed, executor=executor)
+        finally:
+            executor.close()
 
 
-def run_unconfined(plan: ReproductionPlan, out: Path, seed: int, say: Progress) -> list[Path]:
-    """Unconfined growth with replicate seeds; returns the run directories."""
+def run_unconfined(plan: ReproductionPlan, out: Path, seed: int, say: Progress,
+                   threads: int | None = None) -> list[Path]:
+    """Unconfined growth with replicate seeds, in this process (``threads``: kernel threads,
+    default chosen from the particle count); returns the run directories."""
     from porofilm.runs import run_scenario, with_overrides
     from porofilm.scenario import load_scenario
 
@@ -150,24 +180,26 @@ def run_unconfined(plan: ReproductionPlan, out: Path, seed: int, say: Progress) 
         run_seed = seed + 1 + replicate
         directory = out / "runs" / f"unconfined_s{run_seed}"
         say(f"unconfined replicate {replicate + 1}/{plan.unconfined_replicates}")
-        run_scenario(with_overrides(base, seed=run_seed, family="unconfined"), directory)
+        run_scenario(with_overrides(base, seed=run_seed, family="unconfined"), directory, threads=threads)
         directories.append(directory)
     return directories
 
 
-def reproduce(scale: str, out: Path, *, workers: int = 1, dask_scheduler: str | None = None, seed: int = 0,
-              say: Progress = print) -> Path:
+def reproduce(scale: str, out: Path, *, workers: int | None = None, threads: int | None = None,
+              dask_scheduler: str | None = None, seed: int = 0, say: Progress = print) -> Path:
     """Run the whole reproduction at ``scale`` ("quick" or "paper") into ``out``; returns the
-    report's index.html. Rerunning continues where an interrupted reproduction stopped."""
+    report's index.html. Rerunning continues where an interrupted reproduction stopped.
+    ``workers``: evaluations at once (default :data:`DEFAULT_WORKERS`; on Dask, default the
+    cluster's threads); ``threads``: kernel threads per evaluation."""
     check_choice("scale", scale, tuple(PLANS))
-    check_int_range("workers", workers, 1, 4096)
+    workers = _check_workers(workers, dask_scheduler)
     plan = PLANS[scale]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     storage = f"sqlite:///{out / 'studies.db'}"
-    results = run_studies(plan, out, storage, workers, dask_scheduler, seed, say)
-    run_sweeps(plan, out, storage, results, seed, say)
-    references = run_unconfined(plan, out, seed, say)
+    results = run_studies(plan, out, storage, workers, dask_scheduler, seed, say, threads)
+    run_sweeps(plan, out, storage, results, seed, say, workers, threads, dask_scheduler)
+    references = run_unconfined(plan, out, seed, say, threads)
     return write_report(plan, out, storage, references, say)
 
 
@@ -199,10 +231,22 @@ def write_report(plan: ReproductionPlan, out: Path, storage: str, references: li
     return report_dir / "index.html"
 
 
-def demo(out: Path, *, budget: int = 10, workers: int = 1, say: Progress = print) -> Path:
+def _check_workers(workers: int | None, dask_scheduler: str | None) -> int | None:
+    if dask_scheduler is not None:
+        from porofilm.optimize.executors import check_scheduler_address
+
+        check_scheduler_address(dask_scheduler)
+        return None if workers is None else check_int_range("workers", workers, 1, 1 << 20)
+    return check_int_range("workers", DEFAULT_WORKERS if workers is None else workers, 1, 4096)
+
+
+def demo(out: Path, *, budget: int = 10, workers: int | None = None, threads: int | None = None,
+         say: Progress = print) -> Path:
     """A small membrane study on the quick scenario (SQLite storage), an unconfined reference
-    and their report; returns the report's index.html."""
+    and their report; returns the report's index.html. ``workers`` and ``threads`` as in
+    :func:`reproduce`."""
     check_int_range("budget", budget, 2, 10_000)
+    workers = _check_workers(workers, None)
     plan = dataclasses.replace(
         PLANS["quick"], studies=(StudyPlan("membrane", "logei", budget),), n_init=max(2, budget // 2),
         unconfined_replicates=1, control_sweeps=(),
@@ -210,7 +254,7 @@ def demo(out: Path, *, budget: int = 10, workers: int = 1, say: Progress = print
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     storage = f"sqlite:///{out / 'studies.db'}"
-    run_studies(plan, out, storage, workers, None, 0, say)
-    references = run_unconfined(plan, out, 0, say)
+    run_studies(plan, out, storage, workers, None, 0, say, threads)
+    references = run_unconfined(plan, out, 0, say, threads)
     return write_report(plan, out, storage, references, say)
 

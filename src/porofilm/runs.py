@@ -30,6 +30,13 @@ def with_overrides(
     inoculum_count: int | None = None,
 ) -> Scenario:
     """The scenario with command-line choices applied (each validated like the TOML field)."""
+    if family is None and (n_unit is not None or d_bar is not None):
+        given = "--n-unit" if n_unit is not None else "--d-bar"
+        raise InputError("family", None, f"must be given with {given}: membrane, lattice or spheres")
+    if family is not None and scaffold_file is not None:
+        raise InputError("family", family, "must not be given with --scaffold (a scaffold file replaces the family)")
+    if family == "unconfined" and (n_unit is not None or d_bar is not None):
+        raise InputError("family", family, "takes no --n-unit or --d-bar (it has no scaffold)")
     changes = {}
     if steps is not None:
         changes["steps"] = steps
@@ -54,17 +61,20 @@ def with_overrides(
     return dataclasses.replace(scenario, **changes) if changes else scenario
 
 
-def prepare(scenario: Scenario, out_dir: Path | None) -> Simulation:
-    """Validate everything (the scaffold too) before anything is written, then set up the run."""
-    return Simulation(scenario, out_dir=out_dir, scaffold=scaffold_for(scenario))
+def prepare(scenario: Scenario, out_dir: Path | None, threads: int | None = None) -> Simulation:
+    """Validate everything (the scaffold too) before anything is written, then set up the run
+    (``threads``: see :class:`porofilm.sim.simulation.Simulation`)."""
+    return Simulation(scenario, out_dir=out_dir, scaffold=scaffold_for(scenario), threads=threads)
 
 
 def run_scenario(
     scenario: Scenario,
     out_dir: Path,
     progress: Callable[[int, int, int], None] | None = None,
+    threads: int | None = None,
 ) -> RunSummary:
     """Run into ``out_dir``; resume from its checkpoint when one exists; reuse a finished run.
+    ``threads``: kernel threads (None: a resumed run's recorded setting, else automatic).
 
     A finished run (summary.json for the same scenario and step count) is read back, not run again;
     a directory holding a run of another scenario is refused.
@@ -83,7 +93,7 @@ def run_scenario(
             fields = {f.name for f in dataclasses.fields(RunSummary)}
             return RunSummary(**{k: v for k, v in summary.items() if k in fields})
     if (out_dir / CHECKPOINT_NAME).exists():
-        simulation = Simulation.resume(out_dir)
+        simulation = Simulation.resume(out_dir, threads=threads)
     else:
-        simulation = prepare(scenario, out_dir)
+        simulation = prepare(scenario, out_dir, threads=threads)
     return simulation.run(until_step=scenario.steps, progress=progress)

@@ -28,6 +28,8 @@ from porofilm.validation import (
 )
 
 SCAFFOLD_FAMILIES = ("none", "membrane", "lattice", "spheres", "file")
+RANDOM_CLOSE_PACKING = 0.64
+"""Largest volume fraction that randomly placed cells of the inoculum may fill."""
 
 
 @dataclass(frozen=True)
@@ -269,9 +271,29 @@ class Scenario:
             raise InputError(
                 "inoculum.region_z_m", self.inoculum.region_z_m, f"must lie inside [0, {box.lz_m:g}] m"
             )
+        self._check_inoculum_fits()
         for name in ("initial_z_m", "material_z_m", "objective_z_m"):
             if getattr(self.regions, name)[1] > box.lz_m * (1 + 1e-12):
                 raise InputError(f"regions.{name}", getattr(self.regions, name), f"must lie inside [0, {box.lz_m:g}] m")
+
+    def _check_inoculum_fits(self) -> None:
+        """The random cells' volume must stay below random close packing (64 %) of the slab
+        their spheres occupy: the box's x-y area times the region's height plus a diameter."""
+        count = self.inoculum.count
+        if not count:
+            return
+        diameter = self.cells.initial_diameter_m
+        low, high = self.inoculum.region_z_m
+        height = min(high - low + diameter, self.box.lz_m)
+        room = RANDOM_CLOSE_PACKING * self.box.lx_m * self.box.ly_m * height
+        cell_volume = math.pi / 6.0 * diameter**3
+        fits = int(room / cell_volume)
+        if count > fits:
+            raise InputError(
+                "inoculum.count", count,
+                f"must be <= {fits}: more cells of {diameter:g} m cannot fit the region "
+                f"{self.box.lx_m:g} x {self.box.ly_m:g} m x z in [{low:g}, {high:g}] m (64 % packing)",
+            )
 
     @property
     def grid_spacing_m(self) -> float:
@@ -314,4 +336,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             raise InputError(
                 "scenario", text, f"must be a TOML file or one of: {', '.join(named_scenarios())}"
             )
-    return scenario_from_mapping(read_toml(path))
+    table = read_toml(path)
+    if not table:
+        raise InputError(
+            "scenario", text,
+            "is an empty TOML document: name one of the scenarios "
+            f"({', '.join(named_scenarios())}) or set at least name, steps and the [box] and [inoculum] tables",
+        )
+    return scenario_from_mapping(table)

@@ -21,6 +21,10 @@ def read_toml(path: Path) -> dict[str, Any]:
             return tomllib.load(handle)
     except FileNotFoundError:
         raise InputError("scenario", str(path), "must be an existing TOML file or a named scenario") from None
+    except IsADirectoryError:
+        raise InputError("scenario", str(path), "must be a TOML file, not a folder") from None
+    except UnicodeDecodeError as error:
+        raise InputError("scenario", str(path), f"must be a UTF-8 text TOML file (byte {error.start} is not UTF-8)") from None
     except tomllib.TOMLDecodeError as error:
         raise InputError("scenario", str(path), f"is not valid TOML ({error})") from None
 

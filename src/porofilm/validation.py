@@ -6,6 +6,7 @@ Each raises :class:`porofilm.errors.InputError` naming the field and the allowed
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from porofilm.errors import InputError
 
@@ -45,6 +46,20 @@ def check_choice(field: str, value: str, choices: tuple[str, ...]) -> str:
     if value not in choices:
         raise InputError(field, value, f"must be one of {', '.join(choices)}")
     return value
+
+
+def check_output_dir(field: str, text: str | Path) -> Path:
+    """``text`` as a directory to write into: refused when empty or naming an existing file
+    (it may exist as a directory; it is not created here)."""
+    if str(text).strip() == "":
+        raise InputError(field, str(text), "must name a directory (an empty name would write into the current one)")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise InputError(field, str(path), "must be a directory or a new name, not an existing file")
+    for parent in path.parents:
+        if parent.exists() and not parent.is_dir():
+            raise InputError(field, str(path), f"cannot be created: {parent} is a file")
+    return path
 
 
 def _is_finite_number(value: object) -> bool:

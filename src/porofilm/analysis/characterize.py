@@ -41,9 +41,14 @@ def characterization_designs(family: str, fixed: Mapping[str, float],
 
 def characterize(objective: Objective, family: str, fixed: Mapping[str, float],
                  sweep: tuple[str, Sequence[float]], storage: str, study_name: str,
-                 seed: int, replicates: int = 1):
+                 seed: int, replicates: int = 1, executor=None):
     """Run ``objective`` on every design of the sweep ``replicates`` times and store each run
-    as a trial (COMPLETE with its value, or FAIL with the error). Returns the optuna study."""
+    as a trial (COMPLETE with its value, or FAIL with the error). Returns the optuna study.
+
+    ``executor``: None runs the designs one after the other in this process; an executor of
+    ``porofilm.optimize.executors`` (submit / poll / capacity) runs ``capacity`` of them at
+    once. Trials are stored in design order either way, and every run's seed is fixed by its
+    replicate, so the study is the same whatever the executor."""
     import optuna
     from optuna.distributions import FloatDistribution, IntDistribution
 
@@ -62,24 +67,51 @@ def characterize(objective: Objective, family: str, fixed: Mapping[str, float],
              "seed": seed, "direction": "maximize"}
     for key, value in attrs.items():
         study.set_user_attr(key, value)
-    host = socket.gethostname()
-    for design in designs:
-        for replicate in range(replicates):
-            run_seed = seed + replicate
-            start = time.perf_counter()
-            user_attrs = {"seed": run_seed, "replicate": replicate, "host": host}
-            try:
-                result = as_evaluation_result(objective(dict(design), run_seed))
-            except Exception as error:  # a failed run is recorded, not fatal to the sweep
-                user_attrs.update(wall_s=time.perf_counter() - start,
-                                  error=f"{type(error).__name__}: {error}",
-                                  traceback=traceback.format_exc(limit=5))
-                state, value = optuna.trial.TrialState.FAIL, None
-            else:
-                user_attrs.update({k: v for k, v in result.info.items()})
-                user_attrs["wall_s"] = time.perf_counter() - start
-                state, value = optuna.trial.TrialState.COMPLETE, float(result.value)
-            study.add_trial(optuna.trial.create_trial(
-                params=design, distributions=distributions, value=value, state=state,
-                user_attrs=user_attrs))
+    runs = [(design, replicate) for design in designs for replicate in range(replicates)]
+    if executor is None:
+        outcomes = (_run_here(objective, design, seed + replicate) for design, replicate in runs)
+    else:
+        outcomes = _run_on(executor, objective, [(design, seed + replicate) for design, replicate in runs])
+    for (design, replicate), (value, user_attrs) in zip(runs, outcomes):
+        user_attrs = {"seed": seed + replicate, "replicate": replicate, **user_attrs}
+        state = optuna.trial.TrialState.FAIL if value is None else optuna.trial.TrialState.COMPLETE
+        study.add_trial(optuna.trial.create_trial(
+            params=design, distributions=distributions, value=value, state=state,
+            user_attrs=user_attrs))
     return study
+
+
+def _run_here(objective: Objective, design: dict, run_seed: int) -> tuple[float | None, dict]:
+    """(value or None, user attributes) of one run in this process."""
+    start = time.perf_counter()
+    user_attrs = {"host": socket.gethostname()}
+    try:
+        result = as_evaluation_result(objective(dict(design), run_seed))
+    except Exception as error:  # a failed run is recorded, not fatal to the sweep
+        user_attrs.update(wall_s=time.perf_counter() - start, error=f"{type(error).__name__}: {error}",
+                          traceback=traceback.format_exc(limit=5))
+        return None, user_attrs
+    user_attrs.update({k: v for k, v in result.info.items()})
+    user_attrs["wall_s"] = time.perf_counter() - start
+    return float(result.value), user_attrs
+
+
+def _run_on(executor, objective: Objective, runs: list[tuple[dict, int]]):
+    """Yield (value or None, user attributes) of each run in order, ``executor.capacity`` at once."""
+    done: dict[int, tuple[float | None, dict]] = {}
+    running: set[int] = set()
+    submitted = 0
+    for index in range(len(runs)):
+        while index not in done:
+            while submitted < len(runs) and len(running) < executor.capacity:
+                design, run_seed = runs[submitted]
+                executor.submit(submitted, objective, design, run_seed)
+                running.add(submitted)
+                submitted += 1
+            for key, outcome in executor.poll(1.0):
+                running.discard(key)
+                attrs = {"host": outcome.host, "wall_s": outcome.wall_s, **dict(outcome.info)}
+                if outcome.error is not None:
+                    attrs["error"] = outcome.error
+                done[key] = (None if outcome.error is not None else float(outcome.value), attrs)
+        yield done.pop(index)

@@ -61,7 +61,7 @@ def parse_sweep(text: str) -> tuple[str, list[float]]:
 
 
 def report_command(
-    out: Annotated[Path, typer.Option("--out", help="Directory for index.html, stats.json and figures.")],
+    out: Annotated[str, typer.Option("--out", metavar="DIR", help="Directory for index.html, stats.json and figures.")],
     storage: Annotated[str | None, typer.Option(help="Optuna storage URL, e.g. sqlite:///study.db.")] = None,
     study_name: Annotated[list[str] | None, typer.Option(
         "--study-name", help="Study to report (repeatable); default: every study in the storage.")] = None,
@@ -75,7 +75,7 @@ def report_command(
         "--reference-run", help="Output directory of an unconfined run (repeatable).")] = None,
     run: Annotated[list[Path] | None, typer.Option(
         "--run", help="Simulation output directory to show in figure 7 (repeatable).")] = None,
-    zprofile_step: Annotated[int, typer.Option(help="Step of the z-slice counts.")] = 12000,
+    zprofile_step: Annotated[int, typer.Option(help="Step of the z-slice counts, >= 0.")] = 12000,
     seed: Annotated[int, typer.Option(help="Seed of the GP fits.")] = 0,
 ) -> None:
     """Turn studies (or imported traces) into figures, tables, stats.json and index.html."""
@@ -88,6 +88,13 @@ def report_command(
         load_trace_csv,
     )
 
+    from porofilm.storage import check_storage_url
+    from porofilm.validation import check_int_range, check_output_dir
+
+    out = check_output_dir("out", out)
+    check_int_range("zprofile_step", zprofile_step, 0, 10**9)
+    if storage is not None:
+        check_storage_url(storage, must_exist=True)
     traces = []
     if trace:
         if family is None:
@@ -129,11 +136,18 @@ def characterize_command(
     out_root: Annotated[Path, typer.Option(help="Where the runs' output directories go.")] = Path("runs"),
     scenario: Annotated[str | None, typer.Option(
         help="Base scenario (named or TOML) whose box and physics the runs use (default: the family's).")] = None,
+    workers: Annotated[int | None, typer.Option(
+        help="Runs at once, 1..4096 (default: one per available core; the results do not depend on it).")] = None,
+    threads: Annotated[int | None, typer.Option(
+        help="Kernel threads of each run, 1..cores (default: the cores divided among the workers).")] = None,
 ) -> None:
     """Simulate the objective along one design variable with the other fixed."""
     from porofilm.analysis.characterize import characterization_designs, characterize
 
+    from porofilm.storage import check_storage_url
+
     check_choice("family", family, FAMILIES)
+    check_storage_url(storage)
     fixed = parse_fixed(list(fix or []))
     sweep_spec = parse_sweep(sweep)
     characterization_designs(family, fixed, sweep_spec)
@@ -141,6 +155,17 @@ def characterize_command(
         f"characterize-{family}-" + "-".join(f"{k}{v:g}" for k, v in fixed.items()) + f"-{sweep_spec[0]}")
     from porofilm.objective import family_objective
 
+    from porofilm.cpu import available_cores, usable_threads
+    from porofilm.optimize.executors import ProcessExecutor
+    from porofilm.validation import check_int_range
+
+    workers = check_int_range("workers", available_cores() if workers is None else workers, 1, 4096)
+    if threads is not None:
+        check_int_range("threads", threads, 1, usable_threads())
     objective = family_objective(family, steps=steps, out_root=out_root, scenario=scenario)
-    study = characterize(objective, family, fixed, sweep_spec, storage, name, seed, replicates)
+    executor = ProcessExecutor(workers, threads_per_worker=threads)
+    try:
+        study = characterize(objective, family, fixed, sweep_spec, storage, name, seed, replicates, executor=executor)
+    finally:
+        executor.close()
     typer.echo(f"stored {len(study.trials)} runs in study {name}")

@@ -88,16 +88,19 @@ def load_trace_csv(path: Path | str, family: str, *, name: str | None = None,
     check_choice("family", family, FAMILIES)
     if not path.is_file():
         raise InputError("trace", str(path), "must be an existing CSV file")
-    with path.open(newline="") as handle:
-        reader = csv.DictReader(handle)
-        header = [h.strip() for h in (reader.fieldnames or [])]
-        columns = {}
-        for key, aliases in TRACE_COLUMNS.items():
-            found = [a for a in aliases if a in header]
-            if not found:
-                raise InputError("trace columns", header, f"must include one of {', '.join(aliases)}")
-            columns[key] = found[0]
-        rows = [{k.strip(): v for k, v in row.items()} for row in reader]
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            reader = csv.DictReader(handle)
+            header = [h.strip() for h in (reader.fieldnames or [])]
+            columns = {}
+            for key, aliases in TRACE_COLUMNS.items():
+                found = [a for a in aliases if a in header]
+                if not found:
+                    raise InputError("trace columns", header, f"must include one of {', '.join(aliases)}")
+                columns[key] = found[0]
+            rows = [{(k or "").strip(): v for k, v in row.items()} for row in reader]
+    except (UnicodeDecodeError, csv.Error) as error:
+        raise InputError("trace", str(path), f"must be a UTF-8 text CSV file ({error})") from None
     try:
         data = {key: np.array([float(row[col]) for row in rows]) for key, col in columns.items()}
     except (TypeError, ValueError) as error:

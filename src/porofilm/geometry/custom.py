@@ -17,7 +17,7 @@ from porofilm.errors import InputError
 from porofilm.geometry import kernels
 from porofilm.geometry.base import Scaffold, ScaffoldKernelSpec, ScaffoldMetrics, _frozen, validate_box
 from porofilm.geometry.mesh_kernels import band_distance, inside_by_ray_parity
-from porofilm.geometry.stl import read_stl
+from porofilm.geometry.stl import open_edge_count, read_stl
 from porofilm.geometry.voxel_metrics import metrics_from_samples
 from porofilm.validation import check_positive
 
@@ -135,7 +135,10 @@ class VoxelScaffold(GridScaffold):
         are; grey images are segmented solid above ``threshold`` (Otsu's when None)."""
         import tifffile
 
-        image = np.asarray(tifffile.imread(str(path)))
+        try:
+            image = np.asarray(tifffile.imread(str(path)))
+        except (tifffile.TiffFileError, ValueError, OSError, EOFError) as error:
+            raise InputError("path", str(path), f"must be a readable TIFF stack ({error})") from None
         if image.ndim != 3:
             raise InputError("path", str(path), "must hold a 3-D stack (pages, rows, columns)")
         volume = np.transpose(image, (2, 1, 0))
@@ -170,6 +173,13 @@ class MeshScaffold(GridScaffold):
         if any(abs(n * h - b) > 1e-6 * b for n, b in zip(shape, box, strict=True)):
             raise InputError("spacing_m", spacing_m, "must divide every box length")
         triangles = read_stl(path) * float(unit_m)
+        open_edges = open_edge_count(triangles)
+        if open_edges:
+            raise InputError(
+                "path", str(path),
+                f"must be a closed (watertight) mesh: {open_edges} edges are used by an odd number of triangles "
+                "(inside and outside are undefined); close the holes or cap the box faces",
+            )
         inside = inside_by_ray_parity(triangles, shape, h)
         surface = triangles
         if periodic_xy:

@@ -43,3 +43,17 @@ def read_stl(path) -> np.ndarray:
     if not coords or len(coords) % 3:
         raise InputError("path", str(path), "must be a binary or ASCII STL with whole triangles")
     return np.asarray(coords, dtype=np.float64).reshape(-1, 3, 3)
+
+
+def open_edge_count(triangles: np.ndarray) -> int:
+    """Edges of the mesh (m, 3, 3) used by an odd number of triangles, vertices matched by
+    their exact coordinates: 0 for a closed (watertight) surface."""
+    tri = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
+    if len(tri) == 0:
+        return 0
+    _, vertex = np.unique(tri.reshape(-1, 3), axis=0, return_inverse=True)
+    vertex = vertex.reshape(-1, 3)
+    edges = np.concatenate([vertex[:, [0, 1]], vertex[:, [1, 2]], vertex[:, [2, 0]]])
+    edges = np.sort(edges, axis=1)
+    _, uses = np.unique(edges, axis=0, return_counts=True)
+    return int(np.count_nonzero(uses % 2))

@@ -30,7 +30,7 @@ def jobqueue_cluster(kind: str, config_path: pathlib.Path | None):
     if config_path is not None:
         try:
             options = dict(tomllib.loads(pathlib.Path(config_path).read_text()).get("cluster", {}))
-        except (OSError, tomllib.TOMLDecodeError) as exc:
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise InputError("cluster_config", str(config_path), f"must be a readable TOML file ({exc})") from exc
     jobs = check_int_range("cluster.jobs", options.pop("jobs", 1), 1, 100_000)
     start_timeout = options.pop("start_timeout_s", None)
@@ -77,24 +77,27 @@ def optimize_command(
     workers: Annotated[int | None, typer.Option(help="Evaluations at once (default 1; on Dask, the cluster's threads).")] = None,
     dask_scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address, tcp://HOST:PORT.")] = None,
     cluster: Annotated[str | None, typer.Option(help="Start a dask-jobqueue cluster: slurm or pbs.")] = None,
-    cluster_config: Annotated[pathlib.Path | None, typer.Option(help="TOML file with a [cluster] table of job options.")] = None,
+    cluster_config: Annotated[pathlib.Path | None, typer.Option(help="TOML file with a \\[cluster] table of job options (dask-jobqueue keywords, jobs, start_timeout_s).")] = None,
     storage: Annotated[str | None, typer.Option(help="Optuna storage URL (default sqlite:///OUT/STUDY.db; journal:PATH for a journal file).")] = None,
     study_name: Annotated[str | None, typer.Option(help="Study name (default FAMILY-ACQUISITION-seedK).")] = None,
     steps: Annotated[int | None, typer.Option(help="Simulation steps per evaluation (family studies; default the scenario's).")] = None,
     seed: Annotated[int, typer.Option(help="Study seed: fixes the Sobol start and every evaluation's seed.")] = 0,
-    out: Annotated[pathlib.Path, typer.Option(help="Folder for the study database and run directories.")] = pathlib.Path("studies"),
+    out: Annotated[str, typer.Option(metavar="DIR", help="Folder for the study database and run directories.")] = "studies",
     n_init: Annotated[int, typer.Option(help="Scrambled Sobol initial designs.")] = 10,
     timeout: Annotated[float | None, typer.Option(help="Seconds an evaluation may run before it becomes a FAIL trial.")] = None,
     quiet: Annotated[bool, typer.Option(help="No progress display.")] = False,
     scenario: Annotated[str | None, typer.Option(
         help="Base scenario (named or TOML) of family studies (default: the family's, the paper's box).")] = None,
+    threads: Annotated[int | None, typer.Option(
+        help="Kernel threads of each evaluation, 1..cores (default: the cores divided among the workers; 1 on Dask).")] = None,
 ):
     """Run or resume a Bayesian design study; run the same command again to resume it."""
-    from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
+    from porofilm.optimize.executors import check_scheduler_address
     from porofilm.optimize.sampler import ACQUISITIONS
-    from porofilm.optimize.space import family_space
-    from porofilm.optimize.study import optimize
-    from porofilm.optimize.test_functions import TEST_OBJECTIVES, TestObjective, objective_space
+    from porofilm.optimize.test_functions import TEST_OBJECTIVES
+    from porofilm.outputs import removed_if_failed_and_empty
+    from porofilm.storage import check_storage_url
+    from porofilm.validation import check_output_dir
 
     if (family is None) == (objective is None):
         raise InputError("family/objective", (family, objective), "give exactly one of --family or --objective")
@@ -110,16 +113,40 @@ def optimize_command(
         check_choice("cluster", cluster, CLUSTERS)
         if dask_scheduler is not None:
             raise InputError("cluster", cluster, "give either --cluster or --dask-scheduler, not both")
-    out = pathlib.Path(out)
+    out = check_output_dir("out", out)
+    if threads is not None:
+        from porofilm.cpu import usable_threads
+
+        check_int_range("threads", threads, 1, usable_threads())
+    if storage is not None:
+        check_storage_url(storage)
+    if dask_scheduler is not None:
+        check_scheduler_address(dask_scheduler)
     if family is not None:
         check_choice("family", family, FAMILIES)
+    else:
+        check_choice("objective", objective, TEST_OBJECTIVES)
+    with removed_if_failed_and_empty(out, out / "runs"):
+        return _run_study(
+            family, objective, acquisition, budget, workers, dask_scheduler, cluster, cluster_config, storage,
+            study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads,
+        )
+
+
+def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, cluster, cluster_config, storage,
+               study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads):
+    from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
+    from porofilm.optimize.space import family_space
+    from porofilm.optimize.study import optimize
+    from porofilm.optimize.test_functions import TestObjective, objective_space
+
+    if family is not None:
         from porofilm.objective import family_objective
 
         space = family_space(family)
         fn = family_objective(family, steps=steps, out_root=out / "runs", scenario=scenario)
         direction, kind, label, noisy = "maximize", "family", family, True
     else:
-        check_choice("objective", objective, TEST_OBJECTIVES)
         space = objective_space(objective)
         fn = TestObjective(objective)
         direction, kind, label, noisy = "minimize", "test", objective, fn.noisy
@@ -132,6 +159,8 @@ def optimize_command(
     jq_cluster = None
     if dask_scheduler is not None:
         executor = DaskExecutor.connect(dask_scheduler, capacity=workers)
+        if threads is not None:
+            executor.kernel_threads = threads
     elif cluster is not None:
         from distributed import Client
 
@@ -140,9 +169,10 @@ def optimize_command(
         client = Client(jq_cluster)
         if start_timeout is not None:
             _wait_for_a_worker(client, jq_cluster, start_timeout)
-        executor = DaskExecutor(client, capacity=workers or jobs * per_job, owns_client=True)
+        executor = DaskExecutor(client, capacity=workers or jobs * per_job, owns_client=True,
+                                kernel_threads=threads or 1)
     elif workers is not None and workers > 1 or family is not None or timeout is not None:
-        executor = ProcessExecutor(workers or 1)
+        executor = ProcessExecutor(workers or 1, threads_per_worker=threads)
 
     progress, on_progress = _progress_display(quiet, name)
     try:
@@ -173,7 +203,7 @@ def optimize_command(
 
 
 def _progress_display(quiet: bool, name: str):
-    from contextlib import nullcontext
+    from contextlib import contextmanager, nullcontext
 
     if quiet:
         return nullcontext(), None
@@ -187,8 +217,21 @@ def _progress_display(quiet: bool, name: str):
         TimeElapsedColumn(),
     )
     task = progress.add_task(name, total=None, best="-", running=0, failed=0)
+    shown = []
+
+    @contextmanager
+    def display():
+        # drawn from the study's first report on, once its storage and settings were accepted
+        try:
+            yield
+        finally:
+            if shown:
+                progress.stop()
 
     def on_progress(state) -> None:
+        if not shown:
+            progress.start()
+            shown.append(True)
         best = "-" if state.best_value is None else f"{state.best_value:.6g}"
         progress.update(
             task,
@@ -199,4 +242,4 @@ def _progress_display(quiet: bool, name: str):
             failed=state.failed,
         )
 
-    return progress, on_progress
+    return display(), on_progress

@@ -22,6 +22,7 @@ from multiprocessing.connection import Connection
 from multiprocessing.connection import wait as wait_connections
 
 from porofilm.cpu import set_kernel_threads, usable_threads
+from porofilm.errors import InputError, SchedulerUnreachableError
 from porofilm.evaluation import Objective, as_evaluation_result
 from porofilm.validation import check_int_range
 
@@ -193,6 +194,26 @@ class ProcessExecutor:
         self._idle.clear()
 
 
+def check_scheduler_address(address: str) -> str:
+    """Return ``address`` if it reads PROTOCOL://HOST:PORT (tcp, tls, ws, wss) with a host that
+    resolves; else raise InputError. Nothing is connected to."""
+    allowed = "must read tcp://HOST:PORT (or tls://, ws://, wss://) with a port in 1..65535 and a known host"
+    if not isinstance(address, str) or "://" not in address:
+        raise InputError("dask_scheduler", address, allowed)
+    protocol, _, location = address.partition("://")
+    if protocol not in ("tcp", "tls", "ws", "wss"):
+        raise InputError("dask_scheduler", address, allowed)
+    host, sep, port = location.rpartition(":")
+    host = host.strip("[]")
+    if not sep or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise InputError("dask_scheduler", address, allowed)
+    try:
+        socket.getaddrinfo(host, int(port))
+    except (socket.gaierror, UnicodeError, OSError) as error:
+        raise InputError("dask_scheduler", address, f"names a host that does not resolve ({error}): {allowed}") from None
+    return address
+
+
 class DaskExecutor:
     """Evaluations as tasks on a Dask cluster (``dask.distributed``).
 
@@ -217,10 +238,20 @@ class DaskExecutor:
         self._futures: dict[int, object] = {}
 
     @classmethod
-    def connect(cls, address: str, capacity: int | None = None) -> DaskExecutor:
+    def connect(cls, address: str, capacity: int | None = None, timeout_s: float = 30.0) -> DaskExecutor:
+        """Connect to the scheduler at ``address`` (checked first, :func:`check_scheduler_address`);
+        no answer within ``timeout_s`` raises SchedulerUnreachableError."""
         from distributed import Client
 
-        return cls(Client(address), capacity, owns_client=True)
+        check_scheduler_address(address)
+        try:
+            client = Client(address, timeout=timeout_s)
+        except (OSError, TimeoutError) as error:
+            raise SchedulerUnreachableError(
+                f"no Dask scheduler answered at {address} within {timeout_s:g} s ({error}); "
+                "check that it is running and that this machine can reach it"
+            ) from None
+        return cls(client, capacity, owns_client=True)
 
     def submit(self, key: int, objective: Objective, params: Mapping[str, int | float], seed: int) -> None:
         self._futures[key] = self.client.submit(

@@ -36,6 +36,7 @@ from porofilm.evaluation import Objective
 from porofilm.optimize.executors import InlineExecutor, Outcome, ProcessExecutor
 from porofilm.optimize.sampler import ACQUISITIONS, BayesianSampler, SamplerSettings
 from porofilm.optimize.space import DesignSpace, IntParam
+from porofilm.storage import check_storage_url
 from porofilm.validation import check_choice, check_int_range, check_positive
 from porofilm.torch_threads import torch_threads as using_torch_threads
 
@@ -57,6 +58,7 @@ def open_storage(url: str | None):
     """
     if url is None:
         return optuna.storages.InMemoryStorage()
+    check_storage_url(url)
     if url.startswith("journal:") or url.endswith(".log"):
         from optuna.storages.journal import JournalFileBackend
 
@@ -66,14 +68,28 @@ def open_storage(url: str | None):
 
 
 @dataclass(frozen=True)
+class FinishedTrial:
+    """A trial that has just ended: its design, value (None when it failed), the evaluation's
+    wall time (s) and, for a failed one, the error."""
+
+    number: int
+    design: dict[str, int | float]
+    value: float | None
+    wall_s: float
+    error: str | None = None
+
+
+@dataclass(frozen=True)
 class StudyProgress:
-    """Counts shown while a study runs; best_value is the best observed value so far."""
+    """Counts shown while a study runs; best_value is the best observed value so far;
+    ``finished``: the trials that ended since the previous report."""
 
     budget: int
     complete: int
     failed: int
     running: int
     best_value: float | None
+    finished: tuple[FinishedTrial, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -214,6 +230,8 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
     capacity = executor.capacity
     running: dict[int, float] = {}
 
+    finished: list[FinishedTrial] = []
+
     def report() -> None:
         if on_progress is None:
             return
@@ -225,8 +243,15 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
                 failed=sum(r.state == TrialState.FAIL for r in records.values()),
                 running=len(running),
                 best_value=sign * max(values) if values else None,
+                finished=tuple(finished),
             )
         )
+        finished.clear()
+
+    def ended(number: int, outcome: Outcome) -> None:
+        record = records[number]
+        value = sign * record.value if record.state == TrialState.COMPLETE else None
+        finished.append(FinishedTrial(number, dict(record.design or {}), value, float(outcome.wall_s), outcome.error))
 
     report()
     while True:
@@ -269,6 +294,7 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
         for number, outcome in executor.poll(wait):
             running.pop(number, None)
             _tell(study, trials.pop(number), records[number], outcome, sign)
+            ended(number, outcome)
         if timeout_s is not None and executor.enforces_timeout:
             now = time.monotonic()
             for number, started in list(running.items()):
@@ -277,6 +303,7 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
                     running.pop(number)
                     outcome = Outcome(None, {}, f"timed out after {timeout_s:g} s", now - started)
                     _tell(study, trials.pop(number), records[number], outcome, sign)
+                    ended(number, outcome)
         report()
 
 

@@ -30,11 +30,27 @@ def scaffold_for(scenario: Scenario):
         raise InputError("scaffold.file", spec.file, "must be an existing .npy, .tif/.tiff or .stl file")
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        import numpy as np
-
-        return VoxelScaffold.from_array(np.load(path).astype(bool), spec.voxel_size_m)
-    if suffix in (".tif", ".tiff"):
-        return VoxelScaffold.from_tiff(path, spec.voxel_size_m)
-    if suffix == ".stl":
-        return MeshScaffold.from_stl(path, scenario.box.lengths, spec.voxel_size_m)
+        return VoxelScaffold.from_array(_read_npy(path), spec.voxel_size_m)
+    try:
+        if suffix in (".tif", ".tiff"):
+            return VoxelScaffold.from_tiff(path, spec.voxel_size_m)
+        if suffix == ".stl":
+            return MeshScaffold.from_stl(path, scenario.box.lengths, spec.voxel_size_m)
+    except InputError as error:
+        if error.field != "path":
+            raise
+        raise InputError("scaffold.file", spec.file, error.allowed) from None
     raise InputError("scaffold.file", spec.file, "must end in .npy, .tif, .tiff or .stl")
+
+
+def _read_npy(path: Path):
+    """The boolean solid of a .npy voxel image (numbers only; no pickled objects)."""
+    import numpy as np
+
+    try:
+        array = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as error:
+        raise InputError("scaffold.file", str(path), f"must be a NumPy .npy array of numbers ({error})") from None
+    if not isinstance(array, np.ndarray) or array.dtype.kind not in "biuf":
+        raise InputError("scaffold.file", str(path), "must be a NumPy .npy array of booleans or numbers")
+    return array.astype(bool)

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from porofilm.cpu import KernelThreads, usable_threads
 from porofilm.errors import SimulationError
 from porofilm.observe.observables import population_row, profile_rows, TIMESERIES_COLUMNS, PROFILE_COLUMNS
 from porofilm.observe.table import CsvTable
@@ -32,6 +33,7 @@ from porofilm.sim.checkpoint import Checkpoint, read_checkpoint, scenario_to_jso
 from porofilm.sim.kernels import integrate
 from porofilm.sim.mechanics import Mechanics
 from porofilm.sim.state import ParticleState
+from porofilm.validation import check_int_range
 
 CHECKPOINT_NAME = "checkpoint.h5"
 
@@ -86,7 +88,13 @@ def default_nutrient_field(scenario: Scenario, solid_mask: np.ndarray | None):
 
 
 class Simulation:
-    """A biofilm simulation of one scenario, optionally writing its outputs to ``out_dir``."""
+    """A biofilm simulation of one scenario, optionally writing its outputs to ``out_dir``.
+
+    ``threads``: numba threads for its kernels, 1..cores; None chooses them from the particle
+    count at every list rebuild, up to the calling thread's numba thread count (see
+    :class:`porofilm.cpu.KernelThreads`). The trajectory is the same on any thread count; the
+    setting is recorded in the checkpoint for a resumed run.
+    """
 
     def __init__(
         self,
@@ -96,8 +104,10 @@ class Simulation:
         nutrient_field=None,
         scaffold=None,
         state: ParticleState | None = None,
+        threads: int | None = None,
     ):
         self.scenario = scenario
+        self.threads = None if threads is None else check_int_range("threads", threads, 1, usable_threads())
         self.scaffold = scaffold
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.state = state if state is not None else seed_inoculum(scenario)
@@ -140,7 +150,16 @@ class Simulation:
 
     # ---- the loop -------------------------------------------------------------------------
     def run(self, until_step: int | None = None, progress: ProgressCallback | None = None) -> RunSummary:
-        """Advance to ``until_step`` (default: the scenario's steps) and return the summary."""
+        """Advance to ``until_step`` (default: the scenario's steps) and return the summary.
+
+        The kernels run on the run's thread setting (``threads``; None: chosen from the
+        particle count, :class:`porofilm.cpu.KernelThreads`) and the calling thread's numba
+        thread count is restored afterwards.
+        """
+        with KernelThreads(self.threads) as threads:
+            return self._advance(until_step, progress, threads)
+
+    def _advance(self, until_step: int | None, progress: ProgressCallback | None, threads: KernelThreads) -> RunSummary:
         target = self.scenario.steps if until_step is None else int(until_step)
         integration = self.scenario.integration
         dt = integration.dt_s
@@ -150,6 +169,7 @@ class Simulation:
         mechanics = self.mechanics
         box = mechanics.box
         started = time.perf_counter()
+        threads.adapt(state.count)
         if self.step == 0:
             self._setup_mechanics()
             if self._tables is not None and not self._tables[0].read():
@@ -173,6 +193,7 @@ class Simulation:
                 self.timings["biology"] += time.perf_counter() - tick - solved
             tick = time.perf_counter()
             if biology_step or mechanics.needs_rebuild(state):
+                threads.adapt(state.count)
                 mechanics.rebuild(state)
             mechanics.compute_forces(state, update_history=True)
             integrate.half_kick(state.velocities, state.forces, state.mass, state.count, half_dt, limit)
@@ -254,6 +275,7 @@ class Simulation:
                 scenario_json=scenario_to_json(self.scenario),
                 particle_steps=self.particle_steps,
                 wall_s=self.wall_s,
+                threads=self.threads or 0,
             ),
         )
 
@@ -280,10 +302,13 @@ class Simulation:
 
     # ---- resume ------------------------------------------------------------------------------
     @classmethod
-    def resume(cls, out_dir: Path, *, nutrient_field=None, scaffold=None) -> Simulation:
+    def resume(cls, out_dir: Path, *, nutrient_field=None, scaffold=None, threads: int | None = None) -> Simulation:
         """Continue the run whose files are in ``out_dir`` from its last checkpoint.
 
         ``scaffold``: None builds it again from the scenario; False means the run had none.
+        ``threads``: None keeps the run's recorded thread setting (a fixed count beyond this
+        machine's cores becomes all of them); a count replaces it. The particles follow the
+        same path on any thread count.
         """
         out_dir = Path(out_dir)
         checkpoint = read_checkpoint(out_dir / CHECKPOINT_NAME)
@@ -293,8 +318,10 @@ class Simulation:
 
             scaffold = scaffold_for(scenario)
         scaffold = scaffold or None
+        if threads is None and checkpoint.threads > 0:
+            threads = min(checkpoint.threads, usable_threads())
         simulation = cls(scenario, out_dir=out_dir, nutrient_field=nutrient_field, scaffold=scaffold,
-                         state=checkpoint.particles)
+                         state=checkpoint.particles, threads=threads)
         reference = checkpoint.nutrient_state.pop("__neighbour_reference__")
         simulation.field.restore(checkpoint.nutrient_state)
         simulation.step = checkpoint.step

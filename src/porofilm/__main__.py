@@ -1,0 +1,5 @@
+"""``python -m porofilm``: the command line."""
+
+from porofilm.cli import main
+
+main()
