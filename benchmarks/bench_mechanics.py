@@ -9,6 +9,11 @@ with one thread, the ratio to the NumPy version, the CPU cost per particle relat
 smallest N (linearity) and the peak memory per particle. Each porofilm figure is the median
 of consecutive 20-step trials (5, or 3 at 10^6; the machine is shared and noisy).
 
+It then times the force pass alone with its fixed block partition (``forces.block_layout``,
+the same forces on any thread count) against the previous partition into one block per
+thread (forces that depend on the thread count), alternating the two in the same process, on
+one thread and on all: medians of ns per particle and their ratio.
+
     python benchmarks/bench_mechanics.py [N ...]
 """
 
@@ -24,6 +29,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, RegionsSpec, Scenario
+from porofilm.sim.kernels import forces as force_kernels
 from porofilm.sim.kernels import integrate
 from porofilm.sim.mechanics import Mechanics
 from porofilm.sim.state import ParticleState
@@ -132,6 +138,102 @@ def numpy_step_seconds(scenario: Scenario, state: ParticleState, steps: int) -> 
     return statistics.median(times)
 
 
+@numba.njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
+def thread_block_forces(
+    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
+    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+    wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
+    anchor_stiffness, drag, wall_shear, forces, buffers,
+):
+    """The previous partition, for comparison: thread t of T = len(buffers) + 1 takes the t-th
+    contiguous block of rows into ``forces`` (t = 0) or ``buffers[t - 1]``, summed in thread
+    order afterwards; the sum depends on T."""
+    threads = buffers.shape[0] + 1
+    block = (count + threads - 1) // threads
+    for t in numba.prange(threads):
+        buffer = forces if t == 0 else buffers[t - 1]
+        for i in range(t * block, count):
+            buffer[i, 0] = 0.0
+            buffer[i, 1] = 0.0
+            buffer[i, 2] = 0.0
+        for i in range(t * block, min(count, (t + 1) * block)):
+            fx, fy, fz = force_kernels._wall_and_body_force(
+                i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
+                wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
+                anchor_stiffness, drag, wall_shear,
+            )
+            xi = positions[i, 0]
+            yi = positions[i, 1]
+            wrap_x = periodic[0] and (xi < list_cutoff or xi > box[0] - list_cutoff)
+            wrap_y = periodic[1] and (yi < list_cutoff or yi > box[1] - list_cutoff)
+            fx, fy, fz = force_kernels._row_forces(
+                fx, fy, fz, i, offsets, indices, xi, yi, positions[i, 2], velocities[i, 0], velocities[i, 1],
+                velocities[i, 2], radius[i], outer_radius[i], mass[i], binding[i], positions, velocities, radius,
+                outer_radius, mass, binding, box[0], box[1], wrap_x, wrap_y, contact_stiffness, contact_damping,
+                adhesion_stiffness, adhesion_reach, buffer,
+            )
+            buffer[i, 0] += fx
+            buffer[i, 1] += fy
+            buffer[i, 2] += fz
+    if threads > 1:
+        for i in numba.prange(block, count):
+            fx = forces[i, 0]
+            fy = forces[i, 1]
+            fz = forces[i, 2]
+            for t in range(1, i // block + 1):
+                fx += buffers[t - 1, i, 0]
+                fy += buffers[t - 1, i, 1]
+                fz += buffers[t - 1, i, 2]
+            forces[i, 0] = fx
+            forces[i, 1] = fy
+            forces[i, 2] = fz
+
+
+def partition_costs(n: int, threads: int, rounds: int = 7, passes: int = 10) -> tuple[float, float]:
+    """(CPU ns per particle of the fixed block partition, of one block per thread): medians over
+    ``rounds`` alternating rounds of ``passes`` force passes each, on ``threads`` threads. CPU
+    time of this process (all its threads), which other jobs on a shared machine disturb less
+    than wall time."""
+    scenario, state = dense_packing(n, seed=2)
+    mechanics = Mechanics(scenario)
+    mechanics.rebuild(state)
+    mechanics.compute_forces(state, update_history=True)
+    p = scenario.mechanics
+    buffers = np.zeros((threads - 1, state.capacity, 3))
+    old_forces = np.zeros_like(state.forces)
+
+    def old() -> None:
+        thread_block_forces(
+            state.positions, state.velocities, state.radius, state.outer_radius, state.mass, mechanics.binding,
+            mechanics.offsets, mechanics.indices, n, mechanics.box, mechanics.periodic, mechanics.list_cutoff,
+            p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2, mechanics.adhesion_reach,
+            p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m, p.wall_friction,
+            scenario.integration.dt_s, False, np.inf, p.anchor_stiffness, p.drag_kg_s, state.wall_shear,
+            old_forces, buffers,
+        )
+
+    def new() -> None:
+        mechanics.compute_forces(state, update_history=False)
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        old()
+        new()
+        times = {old: [], new: []}
+        for _ in range(rounds):
+            for kind in (new, old):
+                start = time.process_time()
+                for _ in range(passes):
+                    kind()
+                times[kind].append((time.process_time() - start) / passes / n * 1e9)
+    finally:
+        numba.set_num_threads(before)
+    scale = np.abs(old_forces[:n]).max()
+    assert np.allclose(state.forces[:n], old_forces[:n], rtol=1e-9, atol=1e-9 * scale)
+    return statistics.median(times[new]), statistics.median(times[old])
+
+
 def peak_bytes_per_particle(n: int) -> float:
     tracemalloc.start()
     scenario, state = dense_packing(n, seed=1)
@@ -172,6 +274,13 @@ def main(sizes: list[int]) -> None:
             f"{cost / base_cost:>11.2f} {peak_bytes_per_particle(n):>16.0f}",
             flush=True,
         )
+    print("\nforce pass, CPU ns per particle (medians): fixed blocks (any thread count, same forces) vs one block per thread")
+    print(f"{'N':>9} {'threads':>7} {'blocks':>6} {'fixed':>8} {'per-thread':>10} {'ratio':>6}")
+    for n in sizes:
+        for count in sorted({1, threads}):
+            fixed, per_thread = partition_costs(n, count, rounds=7 if n <= 100_000 else 3)
+            blocks = force_kernels.block_layout(n)[0]
+            print(f"{n:>9} {count:>7} {blocks:>6} {fixed:>8.1f} {per_thread:>10.1f} {fixed / per_thread:>6.3f}", flush=True)
 
 
 if __name__ == "__main__":

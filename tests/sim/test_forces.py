@@ -9,6 +9,19 @@ from porofilm.sim.kernels import forces as fk
 from porofilm.sim.kernels import neighbors
 
 
+def _blocks(offsets, indices, n, forces, block_rows=None):
+    """(spill, block_rows, block_high, block_base) for the force pass, as Mechanics lays them out
+    (``block_rows`` forces another cut)."""
+    blocks, rows = fk.block_layout(n)
+    if block_rows is not None:
+        rows = block_rows
+        blocks = max(1, -(-n // rows))
+    high = np.zeros(blocks, dtype=np.int64)
+    base = np.zeros(blocks, dtype=np.int64)
+    total = fk.block_extents(offsets, indices, n, rows, high, base)
+    return np.full((total, 3), np.nan), rows, high, base
+
+
 def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_mass=(0.0, 0.0),
           species=(0, 0), v=((0, 0, 0), (0, 0, 0)), adhesion_reach=0.5e-6, ke=1e8):
     positions = np.array([[10e-6, 10e-6, 10e-6], [10e-6 + distance, 10e-6, 10e-6]])
@@ -29,7 +42,7 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
                        np.array([50e-6] * 3), np.array([True, True, False]), 3e-6, p.contact_stiffness_n_m,
                        p.contact_damping_per_s, ke, adhesion_reach, p.wall_stiffness_n_m, p.wall_damping_per_s,
                        p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf, p.anchor_stiffness, 0.0,
-                       np.zeros((2, 2, 3)), forces, np.zeros((1, 2, 3)))
+                       np.zeros((2, 2, 3)), forces, *_blocks(offsets, indices, 2, forces))
     return forces
 
 
@@ -71,12 +84,12 @@ def test_eps_adhesion_matches_formula_inside_range_only():
 def _body_forces(positions, velocities, radius, outer, mass, binding, p, shear, forces, update_history=True):
     """Walls, anchoring and drag alone: particle_forces with an empty neighbour list."""
     n = positions.shape[0]
-    fk.particle_forces(positions, velocities, radius, outer, mass, binding, np.zeros(n + 1, dtype=np.int64),
-                       np.zeros(0, dtype=np.uint32), n, np.array([50e-6] * 3), np.array([True, True, False]),
+    offsets, indices = np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.uint32)
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n, np.array([50e-6] * 3), np.array([True, True, False]),
                        3e-6, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
                        p.neighbour_skin_m, p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
                        p.wall_friction, 10.0, update_history, np.inf, p.anchor_stiffness, p.drag_kg_s, shear, forces,
-                       np.zeros((1, n, 3)))
+                       *_blocks(offsets, indices, n, forces))
 
 
 def test_wall_contact_and_anchoring():
@@ -193,8 +206,8 @@ def test_neighbour_list_builder_grows_and_reuses_its_buffers(rng=np.random.defau
     assert builder._out.shape[0] == buffer_size
 
 
-@pytest.mark.parametrize("threads", [1, 2, 3])
-def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads, rng=np.random.default_rng(9)):
+@pytest.mark.parametrize("block_rows", [None, 7, 100])
+def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_block_cut(block_rows, rng=np.random.default_rng(9)):
     n, side = 300, 8e-6
     box = np.array([side] * 3)
     periodic = np.array([True, True, False])
@@ -210,7 +223,7 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads,
     fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n, box, periodic,
                        cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
                        p.neighbour_skin_m, 0.0, 0.0, 0.0, p.wall_friction, 10.0, True, np.inf, 0.0, 0.0,
-                       np.zeros((n, 2, 3)), forces, np.full((threads - 1, n, 3), np.nan))
+                       np.zeros((n, 2, 3)), forces, *_blocks(offsets, indices, n, forces, block_rows))
     # every pair within reach, directly (SPEC section 5)
     delta = _pair_deltas(positions, box, periodic)
     d = np.linalg.norm(delta, axis=-1)
@@ -226,3 +239,41 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_thread_count(threads,
     expected = ((contact + adhesion)[..., None] * unit).sum(axis=1)
     assert np.count_nonzero(contact) > n and np.count_nonzero(adhesion) > n
     np.testing.assert_allclose(forces, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+
+
+def test_the_block_partition_depends_on_the_count_only_and_sums_to_the_same_forces(rng=np.random.default_rng(11)):
+    import numba
+
+    from porofilm.cpu import usable_threads
+
+    n, side = 3 * fk.MIN_BLOCK_ROWS + 17, 14e-6
+    assert fk.block_layout(n) == (3, fk.MIN_BLOCK_ROWS + 6)
+    assert fk.block_layout(10**9)[0] == fk.MAX_BLOCKS and fk.block_layout(5) == (1, 5)
+    box = np.array([side] * 3)
+    periodic = np.array([True, True, False])
+    positions = rng.uniform(0, 1, (n, 3)) * box
+    radius = rng.uniform(0.4e-6, 0.68e-6, n)
+    positions, radius, offsets, indices, cutoff = _sorted_neighbour_list(positions, radius, box, periodic, 0.7e-6)
+    velocities = rng.normal(0, 1e-9, (n, 3))
+    mass = 150.0 * 4 / 3 * np.pi * radius**3
+    outer = 1.15 * radius
+    binding = 30.0 * 4 / 3 * np.pi * (outer**3 - radius**3)
+    p = MechanicsParams()
+    results = []
+    before = numba.get_num_threads()
+    try:
+        for threads in sorted({1, 2, usable_threads()}):
+            numba.set_num_threads(min(threads, usable_threads()))
+            forces = np.full((n, 3), np.nan)
+            fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n, box, periodic,
+                               cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
+                               p.neighbour_skin_m, p.wall_stiffness_n_m, p.wall_damping_per_s,
+                               p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf,
+                               p.anchor_stiffness, p.drag_kg_s, np.zeros((n, 2, 3)), forces,
+                               *_blocks(offsets, indices, n, forces))
+            results.append(forces)
+    finally:
+        numba.set_num_threads(before)
+    assert np.isfinite(results[0]).all() and np.abs(results[0]).max() > 0
+    for other in results[1:]:
+        assert np.array_equal(other.view(np.uint64), results[0].view(np.uint64))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from porofilm.scenario import Scenario
@@ -45,7 +44,10 @@ class Mechanics:
         self.travel_bound = np.inf
         self._moved_sq = np.inf
         self._travel_since_forces = np.inf
-        self.force_buffers = np.zeros((numba.get_num_threads() - 1, 0, 3))
+        self.force_spill = np.zeros((0, 3))
+        self.block_rows = 1
+        self.block_high = np.zeros(0, dtype=np.int64)
+        self.block_base = np.zeros(0, dtype=np.int64)
         self.binding = np.zeros(0)
         self.list_builder = neighbors.NeighbourListBuilder()
 
@@ -80,11 +82,23 @@ class Mechanics:
             positions[:n], state.radius[:n], starts, n_cells, self.box, self.periodic, reach
         )
         self.reference = positions[:n].copy()
+        self._lay_out_force_blocks(n)
         # a resumed run has moved since its reference, by an unknown amount
         self.travel_bound = 0.0 if reference is None else np.inf
         self._moved_sq = 0.0
         self._travel_since_forces = np.inf
         self.builds += 1
+
+    def _lay_out_force_blocks(self, n: int) -> None:
+        """The force pass's blocks for the new list (``forces.block_layout``) and the spill
+        rows they need, grown when short (none with a single block: it writes the forces)."""
+        blocks, self.block_rows = force_kernels.block_layout(n)
+        self.block_high = np.zeros(blocks, dtype=np.int64)
+        self.block_base = np.zeros(blocks, dtype=np.int64)
+        rows = force_kernels.block_extents(self.offsets, self.indices, n, self.block_rows, self.block_high,
+                                           self.block_base)
+        if self.force_spill.shape[0] < rows:
+            self.force_spill = np.zeros((int(1.5 * rows), 3))
 
     def kick_drift(self, state: ParticleState, half_dt: float, dt: float, speed_limit: float) -> int:
         """The first half kick and the drift (``integrate.kick_drift``); returns the number of
@@ -115,8 +129,7 @@ class Mechanics:
         """Contact, adhesion, walls, anchoring, drag and scaffold contact into state.forces."""
         params = self.scenario.mechanics
         n = state.count
-        if self.force_buffers.shape[1] < n:
-            self.force_buffers = np.zeros((self.force_buffers.shape[0], state.capacity, 3))
+        if self.binding.shape[0] < n:
             self.binding = np.zeros(state.capacity)
         force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
         force_kernels.particle_forces(
@@ -126,7 +139,7 @@ class Mechanics:
             self.adhesion_reach, params.wall_stiffness_n_m, params.wall_damping_per_s,
             params.wall_tangential_stiffness_n_m, params.wall_friction, self.scenario.integration.dt_s,
             update_history, self._travel_since_forces, params.anchor_stiffness, params.drag_kg_s,
-            state.wall_shear, state.forces, self.force_buffers,
+            state.wall_shear, state.forces, self.force_spill, self.block_rows, self.block_high, self.block_base,
         )
         self._travel_since_forces = 0.0
         if self.scaffold_kernel is not None:

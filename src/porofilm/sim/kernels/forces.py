@@ -167,12 +167,65 @@ def _row_forces(
     return fx, fy, fz
 
 
+MIN_BLOCK_ROWS = 2048
+"""Rows of the force pass's smallest block: below two of them the pass is one block."""
+MAX_BLOCKS = 16
+"""Most blocks of the force pass: each block's scatter reaches past its rows by about a
+neighbour row of columns, and that stretch is cleared and summed once per block."""
+
+
+def block_layout(count: int) -> tuple[int, int]:
+    """(blocks, rows per block) of the force pass for ``count`` particles: a function of the
+    count alone, so that the sum of the forces does not depend on the thread count."""
+    blocks = max(1, min(MAX_BLOCKS, count // MIN_BLOCK_ROWS))
+    return blocks, max(1, -(-count // blocks))
+
+
+@njit(cache=True, parallel=True)
+def block_extents(offsets, indices, count, block_rows, high, base):
+    """For block b (rows [b block_rows, (b+1) block_rows) of the half list ``offsets`` /
+    ``indices``): ``high[b]`` one past the last row it writes (its own rows and their
+    partners j > i) and, for b >= 1, ``base[b]`` where its stretch of rows
+    [b block_rows, high[b]) starts in the spill array (block 0 writes the forces themselves,
+    ``base[0]`` = 0); returns the spill rows needed (0 for one block). The stretches follow
+    each other after ``block_rows`` rows left unused, so that row j of block b is spill row
+    base[b] - b block_rows + j >= 0. Depends on the list only: computed once per build."""
+    blocks = high.shape[0]
+    for b in prange(blocks):
+        first = b * block_rows
+        stop = min(count, first + block_rows)
+        h = stop
+        for q in range(offsets[first], offsets[stop]):
+            h = max(h, np.int64(indices[q]) + 1)
+        high[b] = h
+    if blocks < 2:
+        base[:] = 0
+        return 0
+    base[0] = 0
+    total = block_rows
+    for b in range(1, blocks):
+        base[b] = total
+        total += high[b] - b * block_rows
+    return total
+
+
+@njit(cache=True)
+def _first_block_reaching(block_high, block, first_row):
+    """The first block whose rows reach ``first_row``, the first row of ``block`` (a block
+    writes no row before its own first)."""
+    lowest = block
+    for earlier in range(block - 1, -1, -1):
+        if block_high[earlier] > first_row:
+            lowest = earlier
+    return lowest
+
+
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
 def particle_forces(
     positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
     list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
     wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
-    anchor_stiffness, drag, wall_shear, forces, buffers,
+    anchor_stiffness, drag, wall_shear, forces, spill, block_rows, block_high, block_base,
 ):
     """All forces but the scaffold's, into ``forces`` (count, 3) N: pairs, walls, anchoring, drag.
 
@@ -195,25 +248,29 @@ def particle_forces(
     Per particle, :func:`_wall_and_body_force` (walls at z = 0 and z = box[2], k_w N/m,
     gamma_w 1/s, k_t N/m, friction coefficient, dt s and reach m for the shear history, anchoring
     k_anc 1/s^2, drag kg/s), evaluated in the same pass, while the particle's data are loaded.
-    Each of T threads takes a contiguous block of rows and accumulates F_i and -F_i on j, the
-    first into ``forces`` itself and thread t > 0 into ``buffers[t - 1]`` (T - 1, >= count, 3);
-    the blocks are then summed in thread order, so the result depends only on the positions
-    and T; a block's rows before its first are neither cleared nor summed.
+
+    The rows are cut into blocks of ``block_rows`` (:func:`block_layout`, fixed by the count);
+    block 0 accumulates F_i and -F_i on j into ``forces``, block b >= 1 into its own stretch of
+    ``spill``, rows [b block_rows, block_high[b]) at ``block_base[b]`` (:func:`block_extents`);
+    the blocks' rows i are then added to ``forces`` in block order. The summation order is
+    fixed by the particles and the list, never by the threads that ran the blocks: any thread
+    count gives the same forces bit for bit. Block 0 writes forces rather than a stretch
+    because on a periodic x axis its first columns have partners in the last ones, so its
+    stretch would span every row.
     """
-    threads = buffers.shape[0] + 1
-    block = (count + threads - 1) // threads
+    blocks = block_high.shape[0]
     length_x = box[0]
     length_y = box[1]
     periodic_x = periodic[0]
     periodic_y = periodic[1]
-    for t in prange(threads):
-        buffer = forces if t == 0 else buffers[t - 1]
-        # a block writes rows i >= its first row only (pairs j > i)
-        for i in range(t * block, count):
+    for b in prange(blocks):
+        first = b * block_rows
+        buffer = forces if b == 0 else spill[block_base[b] - first:]
+        for i in range(first, block_high[b]):
             buffer[i, 0] = 0.0
             buffer[i, 1] = 0.0
             buffer[i, 2] = 0.0
-        for i in range(t * block, min(count, (t + 1) * block)):
+        for i in range(first, min(count, first + block_rows)):
             fx, fy, fz = _wall_and_body_force(
                 i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
                 wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
@@ -239,16 +296,25 @@ def particle_forces(
             buffer[i, 0] += fx
             buffer[i, 1] += fy
             buffer[i, 2] += fz
-    if threads > 1:
-        # rows of block 0 are complete in ``forces``; row i has blocks 1 .. i // block to add
-        for i in prange(block, count):
-            fx = forces[i, 0]
-            fy = forces[i, 1]
-            fz = forces[i, 2]
-            for t in range(1, i // block + 1):
-                fx += buffers[t - 1, i, 0]
-                fy += buffers[t - 1, i, 1]
-                fz += buffers[t - 1, i, 2]
-            forces[i, 0] = fx
-            forces[i, 1] = fy
-            forces[i, 2] = fz
+    if blocks > 1:
+        zeroth_high = block_high[0]
+        for c in prange(1, blocks):
+            first = c * block_rows
+            lowest = max(1, _first_block_reaching(block_high, c, first))
+            for i in range(first, min(count, first + block_rows)):
+                fx = 0.0
+                fy = 0.0
+                fz = 0.0
+                if i < zeroth_high:
+                    fx = forces[i, 0]
+                    fy = forces[i, 1]
+                    fz = forces[i, 2]
+                for source in range(lowest, c + 1):
+                    if i < block_high[source]:
+                        k = block_base[source] - source * block_rows + i
+                        fx += spill[k, 0]
+                        fy += spill[k, 1]
+                        fz += spill[k, 2]
+                forces[i, 0] = fx
+                forces[i, 1] = fy
+                forces[i, 2] = fz
