@@ -75,6 +75,8 @@ CASES = {
     "optimize --out ''": (["optimize", "--objective", "branin", "--budget", "2", "--out", ""], "out", "directory"),
     "report --out ''": (["report", "--out", "", "--trace", "{d}/binary.csv", "--family", "membrane"], "out", "directory"),
     "demo --out ''": (["demo", "--out", ""], "out", "directory"),
+    "characterize --out-root file": (["characterize", "--family", "membrane", "--sweep", "d_bar=0.1,0.2", "--fix", "n_unit=3", "--storage", "sqlite:///{d}/s.db", "--out-root", "{d}/afile"], "out_root", "existing file"),
+    "reproduce --out file": (["reproduce", "--out", "{d}/afile"], "out", "existing file"),
     "demo --threads 0": (["demo", "--threads", "0", "--out", "{d}/o"], "threads", "[1,"),
     "optimize --threads 0": (["optimize", "--family", "membrane", "--threads", "0", "--out", "{d}/o"], "threads", "[1,"),
 }

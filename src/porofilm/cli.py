@@ -170,6 +170,7 @@ def demo(
     budget: Annotated[int, typer.Option(help="trials of the membrane study, 2..10000")] = 10,
     workers: Annotated[Optional[int], typer.Option(help=STUDY_WORKERS_HELP)] = None,
     threads: Annotated[Optional[int], typer.Option(help=RUN_THREADS_HELP)] = None,
+    steps: Annotated[Optional[int], typer.Option(help="steps per simulation, >= 1 (default: the quick scenario's 3500)")] = None,
 ) -> None:
     """A small membrane study on the quick scenario with SQLite storage, then its report
     (about a minute on two idle cores)."""
@@ -179,7 +180,7 @@ def demo(
     out_dir = check_output_dir("out", out)
     if threads is not None:
         _check_threads(threads)
-    index = run_demo(out_dir, budget=budget, workers=workers, threads=threads, say=_say)
+    index = run_demo(out_dir, budget=budget, workers=workers, threads=threads, steps=steps, say=_say)
     typer.echo(f"report: {index}")
 
 

@@ -241,15 +241,18 @@ def _check_workers(workers: int | None, dask_scheduler: str | None) -> int | Non
 
 
 def demo(out: Path, *, budget: int = 10, workers: int | None = None, threads: int | None = None,
-         say: Progress = print) -> Path:
+         steps: int | None = None, say: Progress = print) -> Path:
     """A small membrane study on the quick scenario (SQLite storage), an unconfined reference
     and their report; returns the report's index.html. ``workers`` and ``threads`` as in
-    :func:`reproduce`."""
+    :func:`reproduce`; ``steps``: steps per simulation (default the quick scenario's)."""
     check_int_range("budget", budget, 2, 10_000)
+    if steps is not None:
+        check_int_range("steps", steps, 1, 10**9)
     workers = _check_workers(workers, None)
     plan = dataclasses.replace(
         PLANS["quick"], studies=(StudyPlan("membrane", "logei", budget),), n_init=max(2, budget // 2),
-        unconfined_replicates=1, control_sweeps=(),
+        unconfined_replicates=1, control_sweeps=(), steps=steps if steps is not None else PLANS["quick"].steps,
+        profile_step=min(PLANS["quick"].profile_step, steps or PLANS["quick"].profile_step),
     )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

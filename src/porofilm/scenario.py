@@ -303,7 +303,10 @@ class Scenario:
 def scenario_from_mapping(table: dict[str, Any]) -> Scenario:
     """Build a Scenario from a parsed TOML document."""
     table = dict(table)
-    nutrients = build(NutrientParams, table.pop("nutrients", None), "nutrients")
+    nutrients = table.pop("nutrients", None)
+    if nutrients is not None and not isinstance(nutrients, dict):
+        raise InputError("nutrients", nutrients, "must be a table [nutrients] of fields")
+    nutrients = build(NutrientParams, nutrients, "nutrients")
     scenario = build(Scenario, table, "scenario")
     return dataclasses.replace(scenario, nutrients=nutrients)
 

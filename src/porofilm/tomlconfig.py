@@ -49,7 +49,9 @@ def build(cls: type[T], table: Mapping[str, Any] | None, section: str) -> T:
 
 
 def _coerce(hint: Any, value: Any, field: str) -> Any:
-    if dataclasses.is_dataclass(hint) and isinstance(value, Mapping):
+    if dataclasses.is_dataclass(hint):
+        if not isinstance(value, Mapping):
+            raise InputError(field, value, f"must be a table [{field.removeprefix('scenario.')}] of fields")
         return build(hint, value, field)
     origin = typing.get_origin(hint)
     if hint is float:

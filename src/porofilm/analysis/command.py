@@ -133,7 +133,7 @@ def characterize_command(
     seed: Annotated[int, typer.Option(help="Seed of replicate 0; replicate r uses seed + r.")] = 0,
     replicates: Annotated[int, typer.Option(help="Runs per design.")] = 1,
     steps: Annotated[int | None, typer.Option(help="Steps per run (default: the scenario's).")] = None,
-    out_root: Annotated[Path, typer.Option(help="Where the runs' output directories go.")] = Path("runs"),
+    out_root: Annotated[str, typer.Option(metavar="DIR", help="Where the runs' output directories go.")] = "runs",
     scenario: Annotated[str | None, typer.Option(
         help="Base scenario (named or TOML) whose box and physics the runs use (default: the family's).")] = None,
     workers: Annotated[int | None, typer.Option(
@@ -146,8 +146,11 @@ def characterize_command(
 
     from porofilm.storage import check_storage_url
 
+    from porofilm.validation import check_output_dir
+
     check_choice("family", family, FAMILIES)
     check_storage_url(storage)
+    out_root = check_output_dir("out_root", out_root)
     fixed = parse_fixed(list(fix or []))
     sweep_spec = parse_sweep(sweep)
     characterization_designs(family, fixed, sweep_spec)

@@ -92,7 +92,7 @@ def design_space_colour_limits(data: DesignSpaceData) -> tuple[float, float]:
     objective saturates instead of washing out the map (the colour bar shows both ends as
     extended)."""
     values = data.normalized_mean
-    vmax = data.best_objective / data.mean_objective
+    vmax = data.best_objective / (data.mean_objective or 1.0)
     vmin = min(float(np.percentile(values, 5)), vmax - 1e-6)
     return vmin, vmax
 

@@ -47,7 +47,8 @@ def design_space_data(trace: StudyTrace, surface: FittedSurface, target: TargetR
         label = f"trials {start + 1}-{stop}"
         batches.append((label, trace.n_unit[start:stop], trace.d_bar[start:stop]))
     best_objective = float(trace.objective[trace.best_index()])
-    return DesignSpaceData(trace.name, grid, mean_objective, best_objective, grid.mean / mean_objective,
+    # all-zero objectives (no particle reached the region in any run) are shown unnormalized
+    return DesignSpaceData(trace.name, grid, mean_objective, best_objective, grid.mean / (mean_objective or 1.0),
                            tuple(batches), target, trace.bounds)
 
 
@@ -176,7 +177,9 @@ def best_designs_table(traces: list[StudyTrace], reference_runs: list[RunOutput]
         row = {"family": family, "n_unit": int(best_n), "d_bar": best_d, "best": best_value,
                **{f"replicates_{k}": v for k, v in replicate_summary(values, seeds).items()}}
         if unconfined is not None:
-            row["improvement_percent"] = (row["replicates_mean"] / unconfined["mean"] - 1) * 100
+            # no particle reached the objective region unconfined: no relative improvement
+            row["improvement_percent"] = (
+                (row["replicates_mean"] / unconfined["mean"] - 1) * 100 if unconfined["mean"] > 0 else float("nan"))
         rows.append(row)
     return {"rows": rows, "unconfined": unconfined}
 
