@@ -193,7 +193,7 @@ def test_characterize_command_runs_the_family_objective(tmp_path, monkeypatch):
     storage = f"sqlite:///{tmp_path / 'c.db'}"
     result = runner.invoke(app, ["characterize", "--family", "spheres", "--fix", "d_bar=0.9",
                                  "--sweep", "n_unit=1:15", "--storage", storage, "--seed", "4",
-                                 "--steps", "300", "--out-root", str(tmp_path / "runs")],
+                                 "--steps", "300", "--out-root", str(tmp_path / "runs"), "--workers", "1"],
                            catch_exceptions=False)
     assert result.exit_code == 0, result.output
     assert calls == [("spheres", 300, tmp_path / "runs")]
@@ -202,6 +202,30 @@ def test_characterize_command_runs_the_family_objective(tmp_path, monkeypatch):
     bad = runner.invoke(app, ["characterize", "--family", "spheres", "--fix", "d_bar=1.5",
                               "--sweep", "n_unit=1:15", "--storage", storage])
     assert isinstance(bad.exception, InputError) and "[0.5, 1.2]" in str(bad.exception)
+
+
+def test_characterize_through_an_executor_stores_the_same_trials_in_design_order(tmp_path):
+    from porofilm.analysis.characterize import characterize
+    from porofilm.optimize.executors import InlineExecutor
+
+    class Shuffled(InlineExecutor):
+        """Returns the finished evaluations newest first, as a pool may."""
+
+        def poll(self, timeout):
+            return list(reversed(super().poll(timeout)))
+
+    def objective(params, seed):
+        return 1000.0 * params["n_unit"] + seed
+
+    executor = Shuffled()
+    executor.capacity = 3
+    values = []
+    for name, kwargs in (("here", {}), ("pool", {"executor": executor})):
+        study = characterize(objective, "spheres", {"d_bar": 0.9}, ("n_unit", [1, 2, 3, 4, 5]),
+                             f"sqlite:///{tmp_path / 'c.db'}", name, seed=4, replicates=2, **kwargs)
+        values.append([(t.params["n_unit"], t.user_attrs["replicate"], t.value) for t in study.trials])
+    assert values[0] == values[1]
+    assert values[0] == [(n, r, 1000.0 * n + 4 + r) for n in range(1, 6) for r in range(2)]
 
 
 def test_sweep_syntax():

@@ -166,9 +166,13 @@ def characterize_command(
     if threads is not None:
         check_int_range("threads", threads, 1, usable_threads())
     objective = family_objective(family, steps=steps, out_root=out_root, scenario=scenario)
-    executor = ProcessExecutor(workers, threads_per_worker=threads)
-    try:
-        study = characterize(objective, family, fixed, sweep_spec, storage, name, seed, replicates, executor=executor)
-    finally:
-        executor.close()
+    if workers == 1 and threads is None:
+        study = characterize(objective, family, fixed, sweep_spec, storage, name, seed, replicates)
+    else:
+        executor = ProcessExecutor(workers, threads_per_worker=threads)
+        try:
+            study = characterize(objective, family, fixed, sweep_spec, storage, name, seed, replicates,
+                                 executor=executor)
+        finally:
+            executor.close()
     typer.echo(f"stored {len(study.trials)} runs in study {name}")
