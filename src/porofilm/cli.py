@@ -152,6 +152,9 @@ def reproduce(
     threads: Annotated[Optional[int], typer.Option(help=RUN_THREADS_HELP)] = None,
     dask_scheduler: Annotated[Optional[str], typer.Option(help="Dask scheduler address tcp://HOST:PORT")] = None,
     out: Annotated[str, typer.Option(metavar="DIR", help="output directory (rerun to resume)")] = "reproduction",
+    budget_fraction: Annotated[
+        float, typer.Option(help="share of the scale's study budgets to run, in (0, 1]; rerun with more to extend")
+    ] = 1.0,
 ) -> None:
     """Reproduce the design study: studies, sweeps, unconfined references, then one report."""
     from porofilm.reproduce import reproduce as run_reproduction
@@ -160,7 +163,10 @@ def reproduce(
     out_dir = check_output_dir("out", out)
     if threads is not None:
         _check_threads(threads)
-    index = run_reproduction(scale, out_dir, workers=workers, threads=threads, dask_scheduler=dask_scheduler, say=_say)
+    index = run_reproduction(
+        scale, out_dir, workers=workers, threads=threads, dask_scheduler=dask_scheduler,
+        budget_fraction=budget_fraction, say=_say,
+    )
     typer.echo(f"report: {index}")
 
 
