@@ -218,13 +218,19 @@ def accepted_or_refused(monkeypatch, args):
 
 @pytest.mark.parametrize("verb", sorted(VERBS))
 def test_every_verb_accepts_or_refuses_its_options(sandbox, monkeypatch, capsys, verb):
+    outcomes = set()
+
     @DEFAULT
     @given(args=invocations(verb))
     def check(args):
-        accepted_or_refused(monkeypatch, args)
+        outcomes.add(accepted_or_refused(monkeypatch, args))
         capsys.readouterr()
 
     check()
+    assert "refused" in outcomes
+    # the bare verb with its defaults is accepted (or needs a required option)
+    outcomes.add(accepted_or_refused(monkeypatch, [verb]))
+    assert outcomes & {"accepted", "refused"}
 
 
 @pytest.mark.fuzz
@@ -237,3 +243,14 @@ def test_every_verb_many_options(sandbox, monkeypatch, capsys, verb):
         capsys.readouterr()
 
     check()
+
+
+@pytest.mark.parametrize("args", [
+    ["simulate", "--scenario", "quick", "--steps", "3"],
+    ["optimize", "--objective", "branin", "--budget", "3"],
+    ["characterize", "--family", "membrane", "--fix", "n_unit=3", "--sweep", "d_bar=0.1:0.9:3", "--storage", "sqlite:///s.db"],
+    ["demo", "--budget", "3", "--steps", "10"],
+    ["reproduce", "--scale", "quick"],
+])
+def test_valid_options_reach_the_work(sandbox, monkeypatch, capsys, args):
+    assert accepted_or_refused(monkeypatch, args) == "accepted", capsys.readouterr().err
