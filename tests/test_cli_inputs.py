@@ -60,6 +60,10 @@ CASES = {
     "report garbage storage": (["report", "--storage", "garbage://x", "--out", "{d}/o"], "storage", "sqlite:///"),
     "report missing database": (["report", "--storage", "sqlite:///{d}/missing.db", "--out", "{d}/o"], "storage", "existing"),
     "report sqlite in a missing folder": (["report", "--storage", "sqlite:///{d}/none/x.db", "--out", "{d}/o"], "storage", "existing"),
+    "report on a file that is no database": (["report", "--storage", "sqlite:///{d}/afile", "--out", "{d}/o"], "storage", "could not be opened"),
+    "storage of an unknown driver": (["report", "--storage", "postgresql+nosuchdriver://u@h/db", "--out", "{d}/o"], "storage", "sqlite:///"),
+    # psycopg missing here ("needs a database driver"); where installed, no server at h answers
+    "postgresql without a driver or server": (["report", "--storage", "postgresql://u@h.invalid/db", "--out", "{d}/o"], "storage", "is invalid"),
     "malformed scheduler": (["optimize", "--objective", "branin", "--budget", "2", "--dask-scheduler", "garbage", "--out", "{d}/o"], "dask_scheduler", "tcp://HOST:PORT"),
     "scheduler without port": (["optimize", "--objective", "branin", "--budget", "2", "--dask-scheduler", "tcp://localhost", "--out", "{d}/o"], "dask_scheduler", "tcp://HOST:PORT"),
     "reproduce malformed scheduler": (["reproduce", "--dask-scheduler", "tcp://:99999", "--out", "{d}/o"], "dask_scheduler", "tcp://HOST:PORT"),

@@ -5,6 +5,8 @@ Imported by the optimizer and by the analysis alike (it imports neither).
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from pathlib import Path
 
 from porofilm.errors import InputError
@@ -36,9 +38,13 @@ def check_storage_url(url: str, *, must_exist: bool = False, field: str = "stora
     except (ArgumentError, ValueError):
         raise InputError(field, url, f"is not a URL: must be {ALLOWED}") from None
     try:
-        parsed.get_dialect()
+        dialect = parsed.get_dialect()
     except NoSuchModuleError:
         raise InputError(field, url, f"names no known database ({parsed.drivername!r}): must be {ALLOWED}") from None
+    try:
+        dialect.import_dbapi()
+    except ImportError as error:
+        raise InputError(field, url, f"needs a database driver that is not installed ({error})") from None
     if parsed.get_backend_name() == "sqlite":
         database = parsed.database or ""
         if database in ("", ":memory:") or database.startswith("file:"):
@@ -59,3 +65,16 @@ def _check_file(field: str, url: str, path: Path, must_exist: bool) -> None:
     folder = path.parent
     if not folder.is_dir():
         raise InputError(field, url, f"must lie in an existing folder ({folder} does not exist)")
+
+
+@contextlib.contextmanager
+def opening(url: str, field: str = "storage") -> Iterator[None]:
+    """Turn a database that cannot be opened or read (a server that does not answer, a file that
+    is not a database) into InputError naming ``url``, for the block that opens the storage."""
+    from sqlalchemy.exc import DBAPIError
+
+    try:
+        yield
+    except DBAPIError as error:
+        reason = str(error.orig) if getattr(error, "orig", None) is not None else str(error)
+        raise InputError(field, url, f"could not be opened as an Optuna study database ({reason})") from None

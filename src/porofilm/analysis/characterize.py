@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 
 from porofilm.analysis.design_space import DESIGN_VARIABLES, check_design, family_bounds
 from porofilm.errors import InputError
+from porofilm.storage import opening
 from porofilm.evaluation import Objective, as_evaluation_result
 from porofilm.validation import check_choice, check_int_range
 
@@ -60,8 +61,9 @@ def characterize(objective: Objective, family: str, fixed: Mapping[str, float],
         "n_unit": IntDistribution(int(bounds.n_min), int(bounds.n_max)),
         "d_bar": FloatDistribution(bounds.d_min, bounds.d_max),
     }
-    study = optuna.create_study(storage=storage, study_name=study_name, direction="maximize",
-                                load_if_exists=True)
+    with opening(storage):
+        study = optuna.create_study(storage=storage, study_name=study_name, direction="maximize",
+                                    load_if_exists=True)
     attrs = {"family": family, "objective_kind": "family", "kind": "characterization",
              "fixed": {k: float(v) for k, v in fixed.items()}, "sweep": sweep[0],
              "seed": seed, "direction": "maximize"}

@@ -102,14 +102,17 @@ def report_command(
         traces += [load_trace_csv(path, family, acquisition=acquisition) for path in trace]
     if study_name and storage is None:
         raise InputError("storage", None, "must be given with --study-name")
-    names = list(study_name or ([] if storage is None else find_optimization_studies(storage)))
-    studies = [load_study(storage, name) for name in names]
-    references = [s for s in studies if s.family == "unconfined"]
-    traces += [s for s in studies if s.family != "unconfined"]
-    characterizations = []
-    if storage is not None:
-        for fam in sorted({t.family for t in traces if t.family in FAMILIES}):
-            characterizations += find_characterization_studies(storage, fam)
+    from porofilm.storage import opening
+
+    with opening(str(storage)):
+        names = list(study_name or ([] if storage is None else find_optimization_studies(storage)))
+        studies = [load_study(storage, name) for name in names]
+        references = [s for s in studies if s.family == "unconfined"]
+        traces += [s for s in studies if s.family != "unconfined"]
+        characterizations = []
+        if storage is not None:
+            for fam in sorted({t.family for t in traces if t.family in FAMILIES}):
+                characterizations += find_characterization_studies(storage, fam)
     region = parse_target(target) if target else None
     reference_runs = [read_run(path) for path in reference_run or []]
     shown = [read_run(path) for path in run or []]

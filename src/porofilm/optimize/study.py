@@ -36,7 +36,7 @@ from porofilm.evaluation import Objective
 from porofilm.optimize.executors import InlineExecutor, Outcome, ProcessExecutor
 from porofilm.optimize.sampler import ACQUISITIONS, BayesianSampler, SamplerSettings
 from porofilm.optimize.space import DesignSpace, IntParam
-from porofilm.storage import check_storage_url
+from porofilm.storage import check_storage_url, opening
 from porofilm.validation import check_choice, check_int_range, check_positive
 from porofilm.torch_threads import torch_threads as using_torch_threads
 
@@ -173,13 +173,14 @@ def optimize(
     sign = 1.0 if direction == "maximize" else -1.0
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(
-        storage=open_storage(storage),
-        study_name=study_name,
-        direction=direction,
-        load_if_exists=True,
-        sampler=optuna.samplers.RandomSampler(seed=seed),
-    )
+    with opening(str(storage)):
+        study = optuna.create_study(
+            storage=open_storage(storage),
+            study_name=study_name,
+            direction=direction,
+            load_if_exists=True,
+            sampler=optuna.samplers.RandomSampler(seed=seed),
+        )
     _check_and_set_attrs(study, space, acquisition, seed, direction, study_attrs)
 
     if executor is None:
