@@ -4,8 +4,6 @@ traceback and nothing written."""
 import subprocess
 import sys
 
-import h5py
-import numpy as np
 import pytest
 
 from porofilm import cli
@@ -153,9 +151,11 @@ def test_a_failed_optimize_leaves_no_empty_out_folder(monkeypatch, capsys, tmp_p
 
 def test_input_errors_come_before_any_progress_bar(monkeypatch, capsys, tmp_path):
     from porofilm.optimize.study import optimize
+    from porofilm.optimize.test_functions import objective_space
 
-    optimize(lambda params, seed: 0.0, __import__("porofilm.optimize.test_functions", fromlist=["x"]).objective_space("branin"),
-             1, storage=f"sqlite:///{tmp_path / 's.db'}", study_name="s", direction="minimize", noisy=False, seed=1)
+    # a study of seed 1; asking for it with seed 0 is refused once the storage is open
+    optimize(lambda params, seed: 0.0, objective_space("branin"), 1, storage=f"sqlite:///{tmp_path / 's.db'}",
+             study_name="s", direction="minimize", noisy=False, seed=1)
     code, err = run_cli(monkeypatch, capsys, "optimize", "--objective", "branin", "--budget", "2", "--seed", "0",
                         "--storage", f"sqlite:///{tmp_path / 's.db'}", "--study-name", "s", "--out", tmp_path / "o")
     assert code == 2 and "seed" in err

@@ -88,7 +88,7 @@ def simulate(
             scaffold_file=str(scaffold) if scaffold else None, voxel_size_m=voxel_size,
             nutrient_mode=nutrients, inoculum_count=inoculum,
         )
-        out_dir = check_output_dir("out", out) if out is not None else Path("runs") / chosen.name
+        out_dir = check_output_dir("out", out if out is not None else Path("runs") / chosen.name)
         if (out_dir / "checkpoint.h5").exists():
             raise InputError("out", str(out_dir), "already holds a run: use --resume DIR or another --out")
         simulation = prepare(chosen, out_dir, threads=threads)
