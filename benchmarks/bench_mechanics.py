@@ -140,8 +140,8 @@ def numpy_step_seconds(scenario: Scenario, state: ParticleState, steps: int) -> 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
 def thread_block_forces(
-    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
-    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_reach,
+    positions, velocities, radius, outer_radius, mass, binding, species, offsets, indices, count, box, periodic,
+    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_cutoff,
     wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
     anchor_stiffness, drag, wall_shear, forces, buffers,
 ):
@@ -169,8 +169,8 @@ def thread_block_forces(
             fx, fy, fz = force_kernels._row_forces(
                 fx, fy, fz, i, offsets, indices, xi, yi, positions[i, 2], velocities[i, 0], velocities[i, 1],
                 velocities[i, 2], radius[i], outer_radius[i], mass[i], binding[i], positions, velocities, radius,
-                outer_radius, mass, binding, box[0], box[1], wrap_x, wrap_y, contact_stiffness, contact_damping,
-                adhesion_stiffness, adhesion_reach, buffer,
+                outer_radius, mass, binding, species, box[0], box[1], wrap_x, wrap_y, contact_stiffness,
+                contact_damping, adhesion_stiffness, adhesion_cutoff, buffer,
             )
             buffer[i, 0] += fx
             buffer[i, 1] += fy
@@ -205,8 +205,9 @@ def partition_costs(n: int, threads: int, rounds: int = 7, passes: int = 10) -> 
     def old() -> None:
         thread_block_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass, mechanics.binding,
-            mechanics.offsets, mechanics.indices, n, mechanics.box, mechanics.periodic, mechanics.list_cutoff,
-            p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2, mechanics.adhesion_reach,
+            state.species, mechanics.offsets, mechanics.indices, n, mechanics.box, mechanics.periodic,
+            mechanics.list_cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
+            mechanics.adhesion_cutoff,
             p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m, p.wall_friction,
             scenario.integration.dt_s, False, np.inf, p.anchor_stiffness, p.drag_kg_s, state.wall_shear,
             old_forces, buffers,

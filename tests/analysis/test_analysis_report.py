@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 from porofilm.analysis.characterize import characterize
 from porofilm.analysis.command import characterize_command, parse_sweep, report_command
 from porofilm.analysis.design_space import default_target, family_bounds
+from porofilm.analysis.findings import format_number
 from porofilm.errors import InputError
 
 app = typer.Typer()
@@ -79,6 +80,13 @@ def test_study_statistics_match_the_stored_trials(lattice_report):
         assert abs(entry["best_posterior_mean"]["n_unit"] - 4) <= 2
         assert entry["best_posterior_mean"]["value"] == pytest.approx(30000, abs=800)
     assert stats["lattice-ei"]["n_failed"] == 2 and stats["lattice-ucb"]["n_failed"] == 0
+    run = lattice_report["stats"]["run"]["studies"]["lattice-ei"]
+    assert run["scenario"] is None and "not known" in run["scenario_note"]
+    assert "paper's box is assumed" in stats["lattice-ei"]["target_region"]["basis"]
+    failures = run["failures"]
+    assert [f["error"] for f in failures] == ["diverged", "diverged"]
+    line = next(t for t in lattice_report["stats"]["run"]["text"] if t.startswith("lattice-ei:"))
+    assert f"trial {failures[0]['trial_number']}: diverged" in line
 
 
 def test_two_studies_are_compared(lattice_report):
@@ -89,6 +97,9 @@ def test_two_studies_are_compared(lattice_report):
     assert comparison["variance_higher_percent"] == pytest.approx((ucb["variance"] / ei["variance"] - 1) * 100)
     assert comparison["mean_higher_percent"] == pytest.approx((ucb["mean"] / ei["mean"] - 1) * 100)
     assert comparison["variance_higher_percent"] > 0  # the UCB study was given 3x the noise
+    assert stats["findings"]["acquisitions"] == [comparison]
+    line = next(t for t in stats["findings"]["text"] if t.startswith("lattice-ucb against lattice-ei"))
+    assert f"variance {format_number(abs(comparison['variance_higher_percent']))} % higher" in line
 
 
 def test_best_design_table_has_replicates_and_the_unconfined_reference(lattice_report):
