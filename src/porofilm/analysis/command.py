@@ -61,7 +61,7 @@ def parse_sweep(text: str) -> tuple[str, list[float]]:
 
 
 def report_command(
-    out: Annotated[Path, typer.Option("--out", help="Directory for index.html, stats.json and figures.")],
+    out: Annotated[str, typer.Option("--out", metavar="DIR", help="Directory for index.html, stats.json and figures.")],
     storage: Annotated[str | None, typer.Option(help="Optuna storage URL, e.g. sqlite:///study.db.")] = None,
     study_name: Annotated[list[str] | None, typer.Option(
         "--study-name", help="Study to report (repeatable); default: every study in the storage.")] = None,
@@ -75,7 +75,7 @@ def report_command(
         "--reference-run", help="Output directory of an unconfined run (repeatable).")] = None,
     run: Annotated[list[Path] | None, typer.Option(
         "--run", help="Simulation output directory to show in figure 7 (repeatable).")] = None,
-    zprofile_step: Annotated[int, typer.Option(help="Step of the z-slice counts.")] = 12000,
+    zprofile_step: Annotated[int, typer.Option(help="Step of the z-slice counts, >= 0.")] = 12000,
     seed: Annotated[int, typer.Option(help="Seed of the GP fits.")] = 0,
 ) -> None:
     """Turn studies (or imported traces) into figures, tables, stats.json and index.html."""
@@ -88,6 +88,13 @@ def report_command(
         load_trace_csv,
     )
 
+    from porofilm.storage import check_storage_url
+    from porofilm.validation import check_int_range, check_output_dir
+
+    out = check_output_dir("out", out)
+    check_int_range("zprofile_step", zprofile_step, 0, 10**9)
+    if storage is not None:
+        check_storage_url(storage, must_exist=True)
     traces = []
     if trace:
         if family is None:
@@ -95,14 +102,17 @@ def report_command(
         traces += [load_trace_csv(path, family, acquisition=acquisition) for path in trace]
     if study_name and storage is None:
         raise InputError("storage", None, "must be given with --study-name")
-    names = list(study_name or ([] if storage is None else find_optimization_studies(storage)))
-    studies = [load_study(storage, name) for name in names]
-    references = [s for s in studies if s.family == "unconfined"]
-    traces += [s for s in studies if s.family != "unconfined"]
-    characterizations = []
-    if storage is not None:
-        for fam in sorted({t.family for t in traces if t.family in FAMILIES}):
-            characterizations += find_characterization_studies(storage, fam)
+    from porofilm.storage import opening
+
+    with opening(str(storage)):
+        names = list(study_name or ([] if storage is None else find_optimization_studies(storage)))
+        studies = [load_study(storage, name) for name in names]
+        references = [s for s in studies if s.family == "unconfined"]
+        traces += [s for s in studies if s.family != "unconfined"]
+        characterizations = []
+        if storage is not None:
+            for fam in sorted({t.family for t in traces if t.family in FAMILIES}):
+                characterizations += find_characterization_studies(storage, fam)
     region = parse_target(target) if target else None
     reference_runs = [read_run(path) for path in reference_run or []]
     shown = [read_run(path) for path in run or []]
@@ -126,14 +136,24 @@ def characterize_command(
     seed: Annotated[int, typer.Option(help="Seed of replicate 0; replicate r uses seed + r.")] = 0,
     replicates: Annotated[int, typer.Option(help="Runs per design.")] = 1,
     steps: Annotated[int | None, typer.Option(help="Steps per run (default: the scenario's).")] = None,
-    out_root: Annotated[Path, typer.Option(help="Where the runs' output directories go.")] = Path("runs"),
+    out_root: Annotated[str, typer.Option(metavar="DIR", help="Where the runs' output directories go.")] = "runs",
     scenario: Annotated[str | None, typer.Option(
         help="Base scenario (named or TOML) whose box and physics the runs use (default: the family's).")] = None,
+    workers: Annotated[int | None, typer.Option(
+        help="Runs at once, 1..4096 (default: one per available core; the results do not depend on it).")] = None,
+    threads: Annotated[int | None, typer.Option(
+        help="Kernel threads of each run, 1..cores (default: the cores divided among the workers).")] = None,
 ) -> None:
     """Simulate the objective along one design variable with the other fixed."""
     from porofilm.analysis.characterize import characterization_designs, characterize
 
+    from porofilm.storage import check_storage_url
+
+    from porofilm.validation import check_output_dir
+
     check_choice("family", family, FAMILIES)
+    check_storage_url(storage)
+    out_root = check_output_dir("out_root", out_root)
     fixed = parse_fixed(list(fix or []))
     sweep_spec = parse_sweep(sweep)
     characterization_designs(family, fixed, sweep_spec)
@@ -141,6 +161,21 @@ def characterize_command(
         f"characterize-{family}-" + "-".join(f"{k}{v:g}" for k, v in fixed.items()) + f"-{sweep_spec[0]}")
     from porofilm.objective import family_objective
 
+    from porofilm.cpu import available_cores, usable_threads
+    from porofilm.optimize.executors import ProcessExecutor
+    from porofilm.validation import check_int_range
+
+    workers = check_int_range("workers", available_cores() if workers is None else workers, 1, 4096)
+    if threads is not None:
+        check_int_range("threads", threads, 1, usable_threads())
     objective = family_objective(family, steps=steps, out_root=out_root, scenario=scenario)
-    study = characterize(objective, family, fixed, sweep_spec, storage, name, seed, replicates)
+    if workers == 1 and threads is None:
+        study = characterize(objective, family, fixed, sweep_spec, storage, name, seed, replicates)
+    else:
+        executor = ProcessExecutor(workers, threads_per_worker=threads)
+        try:
+            study = characterize(objective, family, fixed, sweep_spec, storage, name, seed, replicates,
+                                 executor=executor)
+        finally:
+            executor.close()
     typer.echo(f"stored {len(study.trials)} runs in study {name}")

@@ -47,6 +47,7 @@ from porofilm.optimize.sampler import (
     space_distributions,
 )
 from porofilm.optimize.space import DesignSpace, IntParam
+from porofilm.storage import check_storage_url, opening
 from porofilm.validation import check_choice, check_int_range, check_positive
 from porofilm.torch_threads import torch_threads as using_torch_threads
 
@@ -67,6 +68,7 @@ def open_storage(url: str | None):
     """
     if url is None:
         return optuna.storages.InMemoryStorage()
+    check_storage_url(url)
     if url.startswith("journal:") or url.endswith(".log"):
         from optuna.storages.journal import JournalFileBackend
 
@@ -76,14 +78,28 @@ def open_storage(url: str | None):
 
 
 @dataclass(frozen=True)
+class FinishedTrial:
+    """A trial that has just ended: its design, value (None when it failed), the evaluation's
+    wall time (s) and, for a failed one, the error."""
+
+    number: int
+    design: dict[str, int | float]
+    value: float | None
+    wall_s: float
+    error: str | None = None
+
+
+@dataclass(frozen=True)
 class StudyProgress:
-    """Counts shown while a study runs; best_value is the best observed value so far."""
+    """Counts shown while a study runs; best_value is the best observed value so far;
+    ``finished``: the trials that ended since the previous report."""
 
     budget: int
     complete: int
     failed: int
     running: int
     best_value: float | None
+    finished: tuple[FinishedTrial, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -162,13 +178,14 @@ def optimize(
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
-        study = optuna.create_study(
-            storage=open_storage(storage),
-            study_name=study_name,
-            direction=direction,
-            load_if_exists=True,
-            sampler=sampler,
-        )
+        with opening(str(storage)):
+            study = optuna.create_study(
+                storage=open_storage(storage),
+                study_name=study_name,
+                direction=direction,
+                load_if_exists=True,
+                sampler=sampler,
+            )
         _check_and_set_attrs(study, space, acquisition, seed, direction, study_attrs)
         with using_torch_threads(torch_threads):
             _run(study, objective, space, sampler, executor, budget, seed, sign, timeout_s, on_progress)
@@ -237,6 +254,8 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
     capacity = executor.capacity
     running: dict[int, float] = {}
 
+    finished: list[FinishedTrial] = []
+
     def report() -> None:
         if on_progress is None:
             return
@@ -248,8 +267,15 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
                 failed=sum(r.state == TrialState.FAIL for r in records.values()),
                 running=len(running),
                 best_value=sign * max(values) if values else None,
+                finished=tuple(finished),
             )
         )
+        finished.clear()
+
+    def ended(number: int, outcome: Outcome) -> None:
+        record = records[number]
+        value = sign * record.value if record.state == TrialState.COMPLETE else None
+        finished.append(FinishedTrial(number, dict(record.design or {}), value, float(outcome.wall_s), outcome.error))
 
     report()
     while True:
@@ -282,6 +308,7 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
         for number, outcome in executor.poll(wait):
             running.pop(number, None)
             _tell(study, trials.pop(number), records[number], outcome, sign)
+            ended(number, outcome)
         if timeout_s is not None and executor.enforces_timeout:
             now = time.monotonic()
             for number, started in list(running.items()):
@@ -290,6 +317,7 @@ def _run(study, objective, space, sampler, executor, budget, seed, sign, timeout
                     running.pop(number)
                     outcome = Outcome(None, {}, f"timed out after {timeout_s:g} s", now - started)
                     _tell(study, trials.pop(number), records[number], outcome, sign)
+                    ended(number, outcome)
         report()
 
 
