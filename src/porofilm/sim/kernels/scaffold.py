@@ -66,16 +66,17 @@ def scaffold_forces(
 
 @njit(cache=True, inline="always")
 def layer_normal_force(t, contact_reach, contact_stiffness, adhesion_from, adhesion_to, adhesion_coefficient):
-    """Force (N, along the surface normal, positive away from the layer's side) on a cell from
-    one plane of scaffold spheres at signed distance t (m; t > 0: the plane lies behind the
-    surface, on the solid side of the cell centre), per unit areal density of spheres (m^2).
+    """Force on a cell from one plane of scaffold spheres at signed distance t (m; t > 0: the
+    plane lies behind the surface, on the solid side of the cell centre), along the surface
+    normal (positive away from the plane), divided by the plane's areal density of spheres:
+    N m^2 (multiply by spheres per m^2).
 
     A plane of pair partners with areal density n at distance t exerts, for a central pair law
     f(rho) (positive repulsive), the normal force n 2 pi t int_{|t|}^inf f(rho) d rho (the
     partners at lateral distance q lie at rho^2 = q^2 + t^2, and q dq = rho d rho). With NUFEB's
     laws: contact f = k_n (a - rho) for rho < a = r + r_s (pair gran/hooke on inner radii),
-    adhesion f = -M k_e (rho - b) for b < rho < c, b = R + r_s, c = min(2 b, a + skin) (fix
-    epsadh flag 1 within the neighbour skin), M = e_cell + e_s, so
+    adhesion f = -M k_e (rho - b) for b < rho < c, b = R + r_s, c = min(2 b, epsadh's list
+    cutoff) (fix epsadh flag 1), M = e_cell + e_s, so
     F = pi t [k_n (a - |t|)^2 - M k_e ((c - b)^2 - (max(|t|, b) - b)^2)] (each term where it
     applies). ``adhesion_coefficient`` is M k_e (kg/s^2).
     """
