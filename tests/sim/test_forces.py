@@ -220,9 +220,9 @@ def test_neighbour_list_builder_grows_and_reuses_its_buffers(rng=np.random.defau
     assert builder._out.shape[0] == buffer_size
 
 
-@pytest.mark.parametrize("block_rows", [None, 7, 100])
-def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_block_cut(block_rows, rng=np.random.default_rng(9)):
-    n, side = 300, 8e-6
+def _random_packing(n, side, rng):
+    """n random cells of mixed species in a cube of this side (m), x and y periodic, with their
+    sorted neighbour list and the particle arrays the force pass reads."""
     box = np.array([side] * 3)
     periodic = np.array([True, True, False])
     positions = rng.uniform(0, 1, (n, 3)) * box
@@ -234,6 +234,15 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_block_cut(block_rows,
     binding = 30.0 * 4 / 3 * np.pi * (outer**3 - radius**3)
     species = (rng.random(n) < 0.4).astype(np.int8)
     adhesion_cutoff = np.array([[1.5e-6, 1.2e-6], [1.2e-6, 1.1e-6]])
+    return (box, periodic, positions, radius, offsets, indices, cutoff, velocities, mass, outer, binding, species,
+            adhesion_cutoff)
+
+
+@pytest.mark.parametrize("block_rows", [None, 7, 100])
+def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_block_cut(block_rows, rng=np.random.default_rng(9)):
+    n, side = 300, 8e-6
+    (box, periodic, positions, radius, offsets, indices, cutoff, velocities, mass, outer, binding, species,
+     adhesion_cutoff) = _random_packing(n, side, rng)
     p = MechanicsParams(drag_kg_s=0.0, anchor_stiffness=0.0, wall_stiffness_n_m=0.0, wall_damping_per_s=0.0)
     forces = np.full((n, 3), np.nan)  # overwritten, not accumulated
     fk.particle_forces(positions, velocities, radius, outer, mass, binding, species, offsets, indices, n, box,
@@ -265,17 +274,8 @@ def test_the_block_partition_depends_on_the_count_only_and_sums_to_the_same_forc
     n, side = 3 * fk.MIN_BLOCK_ROWS + 17, 14e-6
     assert fk.block_layout(n) == (3, fk.MIN_BLOCK_ROWS + 6)
     assert fk.block_layout(10**9)[0] == fk.MAX_BLOCKS and fk.block_layout(5) == (1, 5)
-    box = np.array([side] * 3)
-    periodic = np.array([True, True, False])
-    positions = rng.uniform(0, 1, (n, 3)) * box
-    radius = rng.uniform(0.4e-6, 0.68e-6, n)
-    positions, radius, offsets, indices, cutoff = _sorted_neighbour_list(positions, radius, box, periodic, 0.7e-6)
-    velocities = rng.normal(0, 1e-9, (n, 3))
-    mass = 150.0 * 4 / 3 * np.pi * radius**3
-    outer = 1.15 * radius
-    binding = 30.0 * 4 / 3 * np.pi * (outer**3 - radius**3)
-    species = (rng.random(n) < 0.4).astype(np.int8)
-    adhesion_cutoff = np.array([[1.5e-6, 1.2e-6], [1.2e-6, 1.1e-6]])
+    (box, periodic, positions, radius, offsets, indices, cutoff, velocities, mass, outer, binding, species,
+     adhesion_cutoff) = _random_packing(n, side, rng)
     p = MechanicsParams()
     results = []
     before = numba.get_num_threads()
