@@ -9,17 +9,16 @@ import glob
 import os
 import pwd
 import shutil
-import signal
 import socket
 import subprocess
 import sys
 import tempfile
 import textwrap
-import time
 
 import optuna
 import pytest
 from objectives import SlowBranin
+from interrupt import kill_mid_study
 from optuna.trial import TrialState
 
 from porofilm.optimize import optimize
@@ -124,21 +123,7 @@ def test_postgres_study_on_dask_killed_and_resumed_equals_an_uninterrupted_sqlit
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
     storage = optuna.storages.RDBStorage(postgres_url)  # the tables exist before the optimizer starts
     process = subprocess.Popen([sys.executable, str(script), "0.3", postgres_url, address], env=env)
-    deadline = time.monotonic() + 120
-    killed_with = None
-    while time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.2)
-        try:
-            trials = optuna.load_study(study_name="pg", storage=storage).get_trials(deepcopy=False)
-        except KeyError:  # the study does not exist yet
-            continue
-        complete = sum(t.state == TrialState.COMPLETE for t in trials)
-        running = sum(t.state == TrialState.RUNNING for t in trials)
-        if complete >= 4 and running >= 1:
-            os.kill(process.pid, signal.SIGKILL)
-            killed_with = (complete, running)
-            break
-    process.wait(timeout=30)
+    killed_with = kill_mid_study(process, "pg", storage, 4)
     assert killed_with is not None, "the study should have been killed mid-way"
     before = {t.number: t for t in optuna.load_study(study_name="pg", storage=storage).get_trials()}
     assert len(before) < BUDGET and any(t.state == TrialState.RUNNING for t in before.values())

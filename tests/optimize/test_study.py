@@ -1,15 +1,14 @@
 import math
 import os
-import signal
 import subprocess
 import sys
 import textwrap
-import time
 
 import optuna
 import pytest
 from objectives import NumbaThreads, SlowBranin, Troublesome
 from optimize_app import optimize_app
+from interrupt import kill_mid_study
 from optuna.trial import TrialState
 from typer.testing import CliRunner
 
@@ -98,21 +97,7 @@ def test_resume_after_sigkill_continues_the_study_exactly(tmp_path):
     url = f"sqlite:///{tmp_path / 'study.db'}"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
     process = subprocess.Popen([sys.executable, str(script), "0.4", url], env=env)
-    deadline = time.monotonic() + 120
-    killed_with = None
-    while time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.2)
-        try:
-            trials = optuna.load_study(study_name="resume", storage=url).get_trials(deepcopy=False)
-        except (KeyError, Exception):
-            continue
-        complete = sum(t.state == TrialState.COMPLETE for t in trials)
-        running = sum(t.state == TrialState.RUNNING for t in trials)
-        if complete >= 6 and running >= 1:
-            os.kill(process.pid, signal.SIGKILL)
-            killed_with = (complete, running)
-            break
-    process.wait(timeout=30)
+    killed_with = kill_mid_study(process, "resume", url, 6, transient=(KeyError, Exception))
     assert killed_with is not None, "the study should have been killed mid-way"
     before = {t.number: t for t in optuna.load_study(study_name="resume", storage=url).get_trials()}
     assert any(t.state == TrialState.RUNNING for t in before.values())
