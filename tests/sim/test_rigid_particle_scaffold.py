@@ -8,7 +8,11 @@ import pytest
 
 from porofilm.geometry import make_scaffold
 from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, MechanicsParams, RegionsSpec, Scenario, ScaffoldSpec
-from porofilm.sim.kernels.scaffold import rigid_particle_scaffold_forces, sphere_lattice_scaffold_forces
+from porofilm.sim.kernels.scaffold import (
+    lattice_columns,
+    rigid_particle_scaffold_forces,
+    sphere_lattice_scaffold_forces,
+)
 from porofilm.sim.scaffold_contact import ScaffoldContact, scaffold_sphere_cells, scaffold_sphere_lattice
 from porofilm.sim.simulation import Simulation
 from porofilm.sim.state import ParticleState
@@ -103,7 +107,7 @@ def test_sphere_lattice_law_is_the_pair_sum_over_the_solid_spheres():
     forces = np.zeros((len(cells), 3))
     sphere_lattice_scaffold_forces(
         cells, np.zeros(len(cells), dtype=np.int64), np.full(len(cells), inner), np.full(len(cells), outer), np.full(len(cells), binding), len(cells),
-        lattice, np.array([0.0, box[2]]), np.array(box), np.array([True, True, False]), SPHERE_RADIUS, SPACING,
+        lattice, lattice_columns(lattice), np.array([0.0, box[2]]), np.array(box), np.array([True, True, False]), SPHERE_RADIUS, SPACING,
         SPHERES.particle_mass_kg, mechanics.contact_stiffness_n_m, mechanics.adhesion_stiffness_per_s2,
         np.full(2, inner + SPHERE_RADIUS + mechanics.neighbour_skin_m), forces,
     )

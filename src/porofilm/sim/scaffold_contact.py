@@ -6,6 +6,7 @@ import numpy as np
 
 from porofilm.scenario import Scenario
 from porofilm.sim.kernels.scaffold import (
+    lattice_columns,
     project_out_of_solid,
     rigid_particle_scaffold_forces,
     scaffold_forces,
@@ -40,9 +41,11 @@ class ScaffoldContact:
         else:
             self.adhesion_cutoff = np.full(2, np.inf)
         self.lattice = None
+        self.lattice_columns = None
         self.lattice_slab = np.zeros(2)
         if self.law == "nufeb":
             self.lattice = scaffold_sphere_lattice(scaffold, scenario)
+            self.lattice_columns = lattice_columns(self.lattice)
             h = self.spheres.particle_spacing_m
             layers = np.flatnonzero(self.lattice.any(axis=(0, 1)))
             radius = 0.5 * self.spheres.particle_diameter_m
@@ -75,7 +78,7 @@ class ScaffoldContact:
         else:
             sphere_lattice_scaffold_forces(
                 state.positions, state.species, state.radius, state.outer_radius, binding, state.count, self.lattice,
-                self.lattice_slab, self.box, self.periodic, 0.5 * spheres.particle_diameter_m,
+                self.lattice_columns, self.lattice_slab, self.box, self.periodic, 0.5 * spheres.particle_diameter_m,
                 spheres.particle_spacing_m, spheres.particle_mass_kg, m.contact_stiffness_n_m,
                 m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces,
             )

@@ -199,8 +199,8 @@ def _lattice_point(a, n, spacing, length, periodic):
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def sphere_lattice_scaffold_forces(
-    positions, species, radius, outer_radius, binding, count, occupied, slab, box, periodic, sphere_radius, spacing,
-    sphere_binding_mass, contact_stiffness, adhesion_stiffness, adhesion_cutoff, forces,
+    positions, species, radius, outer_radius, binding, count, occupied, columns, slab, box, periodic, sphere_radius,
+    spacing, sphere_binding_mass, contact_stiffness, adhesion_stiffness, adhesion_cutoff, forces,
 ):
     """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, sphere by sphere.
 
@@ -211,11 +211,14 @@ def sphere_lattice_scaffold_forces(
     radii, adhesion -(e + e_s) k_e (d - R - r_s) for R + r_s < d < min(2 (R + r_s),
     ``adhesion_cutoff[species]``), with ``sphere_binding_mass`` e_s (kg) and the cell's
     ``binding`` e (kg);
-    normal damping is left out as in :func:`rigid_particle_scaffold_forces`. ``slab`` (2,) m: the
+    normal damping is left out as in :func:`rigid_particle_scaffold_forces`. ``columns``
+    (n_x, n_y, 2) int64: each lattice column's first and one-past-last occupied z index
+    (:func:`lattice_columns`); only the points of a column within the cell's reach and that
+    range are visited, so empty columns (a membrane's holes) cost nothing. ``slab`` (2,) m: the
     z range holding every occupied point's sphere (cells farther from it are skipped); x and y
     wrap where ``periodic``.
     """
-    n_x, n_y, n_z = occupied.shape
+    n_x, n_y = occupied.shape[0], occupied.shape[1]
     for i in prange(count):
         xi = positions[i, 0]
         yi = positions[i, 1]
@@ -231,7 +234,6 @@ def sphere_lattice_scaffold_forces(
         span = int(math.ceil(reach / spacing))
         cx = int(math.floor(xi / spacing))
         cy = int(math.floor(yi / spacing))
-        cz = int(math.floor(zi / spacing))
         fx = 0.0
         fy = 0.0
         fz = 0.0
@@ -247,9 +249,13 @@ def sphere_lattice_scaffold_forces(
                 if ib < 0:
                     continue
                 dy = yi - py
-                if dx * dx + dy * dy >= reach * reach:
+                lateral = dx * dx + dy * dy
+                if lateral >= reach * reach:
                     continue
-                for c in range(max(cz - span, 0), min(cz + span + 1, n_z)):
+                half_height = math.sqrt(reach * reach - lateral) / spacing
+                first = max(columns[ia, ib, 0], int(math.floor(zi / spacing - 0.5 - half_height)))
+                last = min(columns[ia, ib, 1], int(math.floor(zi / spacing - 0.5 + half_height)) + 1)
+                for c in range(first, last):
                     if not occupied[ia, ib, c]:
                         continue
                     dz = zi - (c + 0.5) * spacing
@@ -269,3 +275,16 @@ def sphere_lattice_scaffold_forces(
         forces[i, 0] += fx
         forces[i, 1] += fy
         forces[i, 2] += fz
+
+
+def lattice_columns(occupied):
+    """Each column's occupied z range of a sphere lattice ``occupied`` (n_x, n_y, n_z) bool:
+    (n_x, n_y, 2) int64, the first occupied index and one past the last (0, 0 for an empty
+    column)."""
+    import numpy as np
+
+    n_z = occupied.shape[2]
+    any_point = occupied.any(axis=2)
+    first = np.where(any_point, occupied.argmax(axis=2), 0)
+    last = np.where(any_point, n_z - occupied[:, :, ::-1].argmax(axis=2), 0)
+    return np.ascontiguousarray(np.stack([first, last], axis=2).astype(np.int64))
