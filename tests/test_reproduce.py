@@ -23,6 +23,9 @@ def test_demo_writes_a_report_and_resumes_without_rerunning(tmp_path):
     study = stats["studies"]["membrane-logei"]
     assert study["n_complete"] == 3
     assert study["max"] >= study["mean"] >= study["min"] >= 0
+    growth = stats["growth_comparison"]  # the best membrane against unconfined growth
+    assert growth["design"].startswith("membrane") and len(growth["reference_seeds"]) == 1
+    assert growth["design_regions"]["step"] and growth["crossover"]["last_step"] is not None
     runs = sorted(p.name for p in (tmp_path / "runs").iterdir())
     assert len(runs) == 4  # three designs and one unconfined reference
     stamps = {p: (tmp_path / "runs" / p / "summary.json").stat().st_mtime_ns for p in runs}

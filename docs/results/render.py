@@ -129,6 +129,56 @@ def _replicates(mean, std, n) -> str:
     return f"{_number(mean)} +- {_number(std)} (n {n})"
 
 
+PAPER_TARGET_REGION = {"lattice": "62 of the last 100 against 32.14 expected (+92.89 %)",
+                       "spheres": "89 of the last 100 against 27.55 expected (+223.04 %)"}
+PAPER_PROFILE = {"material": (48643, 58482), "objective": (31404, 13764)}
+
+
+def _target_region_lines(stats) -> list[str]:
+    rows = [(name, study["target_region"]) for name, study in sorted(stats["studies"].items())
+            if study.get("target_region")]
+    if not rows:
+        return []
+    lines = ["", "| study | target region (N, D) | samples in it, of the last | expected on a uniform grid | "
+             "gain | paper |", "| --- | --- | --- | --- | --- | --- |"]
+    for name, region in rows:
+        family = stats["studies"][name].get("family")
+        n_low, n_high = region["n_unit"]
+        d_low, d_high = region["d_bar"]
+        lines.append(f"| {name} | N {n_low}-{n_high}, D {d_low:g}-{d_high:g} | {region['observed']} of "
+                     f"{region['window']} | {region['expected_uniform']:.2f} | {_signed(region.get('improvement_percent'))} | "
+                     f"{PAPER_TARGET_REGION.get(family, '-')} |")
+    return lines
+
+
+def _growth_lines(stats) -> list[str]:
+    block = stats.get("growth_comparison")
+    if not block:
+        return []
+    cross = block["crossover"]
+    design, reference = block["design_regions"], block["reference_regions"]
+    step = "/".join(str(s) for s in sorted(set(design["step"]) | set(reference["step"])))
+    lines = ["", f"| z-profile at step {step} | paper: membrane / unconfined | porofilm: {block['design']} "
+             f"(n {design['n']}) | unconfined (n {reference['n']}) |", "| --- | --- | --- | --- |"]
+    for region in ("material", "objective"):
+        paper = PAPER_PROFILE[region]
+        lines.append(f"| particles in the {region} region | {paper[0]} / {paper[1]} | "
+                     f"{_number(design[region])} ({', '.join(str(v) for v in design[region + '_runs'])}) | "
+                     f"{_number(reference[region])} ({', '.join(str(v) for v in reference[region + '_runs'])}) |")
+    if cross["design_ahead_from"] is None:
+        crossing = (f"the best membrane's mean total particles does not end ahead of unconfined growth "
+                    f"({_number(cross['design_total_at_end'])} against {_number(cross['reference_total_at_end'])} "
+                    f"at step {cross['last_step']})")
+    else:
+        crossing = (f"the best membrane's mean total particles is ahead of unconfined growth from step "
+                    f"{cross['design_ahead_from']} on (the paper: from about 13500)"
+                    + (f", unconfined growth ahead until step {cross['reference_ahead_until']}"
+                       if cross["reference_ahead_until"] is not None else ", and at every recorded step")
+                    + f"; at step {cross['last_step']}: {_number(cross['design_total_at_end'])} against "
+                    f"{_number(cross['reference_total_at_end'])}")
+    return lines + ["", f"- Total particles: {crossing}."]
+
+
 def study_tables(folder: str):
     """The tables of a reproduction whose report is docs/results/<folder>/report/stats.json."""
     def make() -> str:
@@ -160,6 +210,8 @@ def study_tables(folder: str):
             lines.append(f"- {c['study']} against {c['reference']} (relative differences, the paper's UCB against EI: "
                          f"variance +32.08 %, mean -1.48 %): variance {_signed(c['variance_higher_percent'])}, "
                          f"sampled mean {_signed(c['mean_higher_percent'])}, best {_signed(c['best_higher_percent'])}.")
+        lines += _target_region_lines(stats)
+        lines += _growth_lines(stats)
         sweeps = [c for c in stats.get("characterization", []) if len(c["values"]) > 1]
         if sweeps:
             lines += ["", "| family | swept | fixed | values | mean N_bio per value |", "| --- | --- | --- | --- | --- |"]
@@ -174,7 +226,7 @@ def study_tables(folder: str):
 
 TABLES = {"nufeb-scaffold": nufeb_scaffold_table, "quick-mechanism": designs_table("quick-mechanism"),
           "paper-scale-runs": designs_table("paper-scale"),
-          "quick-reproduction": study_tables("quick")}
+          "quick-reproduction": study_tables("quick"), "paper-reproduction": study_tables("paper-scale")}
 
 
 def render(text: str) -> str:

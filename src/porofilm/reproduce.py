@@ -268,21 +268,41 @@ def write_report(plan: ReproductionPlan, out: Path, storage: str, references: li
     for family in sorted({t.family for t in traces}):
         characterizations += find_characterization_studies(storage, family)
     shown = []
+    best_membrane = []
     membrane = [t for t in traces if t.family == "membrane" and t.size]
     if membrane:
         best = max(membrane, key=lambda t: t.objective[t.best_index()])
         run_dir = best.run_dirs[best.best_index()] if best.run_dirs else None
         if run_dir and (Path(run_dir) / "summary.json").is_file():
             shown.append(read_run(Path(run_dir)))
+            design = {k: shown[0].summary.get(k) for k in ("n_unit", "d_bar")}
+            best_membrane = shown[:1] + [
+                run for run in _replicate_runs(characterizations, "replicates-membrane")
+                if {k: run.summary.get(k) for k in design} == design
+            ]
+    reference_runs = [read_run(path) for path in references]
     if references:
-        shown.append(read_run(references[0]))
+        shown.append(reference_runs[0])
     say("writing the report")
     report_dir = out / "report"
     build_report(
         traces, report_dir, characterizations=characterizations,
-        reference_runs=[read_run(path) for path in references], runs=shown, zprofile_step=plan.profile_step,
+        reference_runs=reference_runs, runs=shown, zprofile_step=plan.profile_step,
+        comparison=(best_membrane, reference_runs) if best_membrane and reference_runs else None,
     )
     return report_dir / "index.html"
+
+
+def _replicate_runs(characterizations, name: str) -> list:
+    """The finished runs of the one-design characterization study ``name`` (the best design's
+    replicates, :func:`run_optimum_replicates`)."""
+    from porofilm.analysis.runs import read_run
+
+    runs = []
+    for trace in characterizations:
+        if trace.name == name:
+            runs += [read_run(Path(d)) for d in trace.run_dirs if d and (Path(d) / "summary.json").is_file()]
+    return runs
 
 
 def _check_workers(workers: int | None, dask_scheduler: str | None) -> int | None:

@@ -150,6 +150,26 @@ def _runs_table(stats: dict) -> str:
     return _table(["run", "N_bio", "total particles at end", "steps", "wall time (s)"], rows)
 
 
+def _growth_table(stats: dict) -> str:
+    block = stats.get("growth_comparison")
+    if not block:
+        return ""
+    cross = block["crossover"]
+    design, reference = block["design_regions"], block["reference_regions"]
+    rows = [[block["design"], design["n"], _fmt(design["material"]), _fmt(design["objective"]),
+             _fmt(cross["design_total_at_end"])],
+            ["unconfined", reference["n"], _fmt(reference["material"]), _fmt(reference["objective"]),
+             _fmt(cross["reference_total_at_end"])]]
+    ahead = cross["design_ahead_from"]
+    note = (f"<p>The design's mean total is ahead of unconfined growth from step {ahead} on"
+            + (f" (unconfined ahead or level until step {cross['reference_ahead_until']})" if cross["reference_ahead_until"] else "")
+            + ".</p>") if ahead is not None else "<p>The design's mean total does not end ahead of unconfined growth.</p>"
+    steps = ", ".join(str(s) for s in design["step"] + reference["step"])
+    return (f"<h3>Against unconfined growth (region counts at step {escape(steps)})</h3>" + _table(
+        ["runs of", "n", "material region (mean)", "objective region (mean)", "total at the end (mean)"], rows)
+        + note)
+
+
 def _block(block_id: str, title: str, lines: list[str]) -> str:
     items = "".join(f"<li>{escape(line)}</li>" for line in lines)
     return f"<section id='{block_id}'><h2>{escape(title)}</h2><ul>{items}</ul></section>"
@@ -170,7 +190,7 @@ def write_index(out: Path, stats: dict, figures: list[dict], run_images: list[di
     design_notes = "".join(f"<p class='note'>{escape(name)}: {escape(s['design_space_note'])}.</p>"
                            for name, s in stats["studies"].items() if s.get("design_space_note"))
     extra = {"design": design_notes, "characterization": _characterization_table(stats),
-             "best": _best_table(stats), "runs": _runs_table(stats)}
+             "best": _best_table(stats), "runs": _runs_table(stats) + _growth_table(stats)}
     for key, title in SECTIONS:
         items = [f for f in figures if f["section"] == key]
         content = extra.get(key, "")
