@@ -1,0 +1,257 @@
+"""Several objectives at once: an Optuna sampler that searches for the Pareto front.
+
+:class:`ParetoSampler` is an ``optuna.samplers.BaseSampler`` for multi-objective studies
+(``optuna.create_study(directions=[...])``): a scrambled Sobol start, then one GP per objective
+(porofilm's recipe, :mod:`porofilm.optimize.gp`) and BoTorch's noisy expected hypervolume
+improvement in log form (qLogNEHVI; Daulton et al. 2021, Ament et al. 2023), maximized with
+the integer parameters enumerated exactly (:func:`porofilm.optimize.maximize.maximize_mixed`)::
+
+    sampler = ParetoSampler(space, ParetoSettings(n_init=8), seed=0)
+    study = optuna.create_study(directions=["maximize", "minimize"], sampler=sampler)
+    study.optimize(f, n_trials=40)  # f returns (n_bio, solid_fraction)
+
+Known constraints (``feasible``: design -> bool, e.g. a printer's smallest feature from the
+scaffold's geometry) are never violated by a proposal: infeasible Sobol points are skipped and
+infeasible candidates of the acquisition search are not chosen. The schedule of pending
+points is that of the single-objective samplers (:mod:`porofilm.optimize.sampler`): with
+``concurrency`` c, trial k observes the COMPLETE trials numbered k - c and below and treats
+the later ones, and any still running, as pending (``X_pending``). A proposal is a function of
+the seed, the space, the trial number and the study's trials.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import optuna
+import torch
+from optuna.distributions import BaseDistribution
+from optuna.samplers import BaseSampler, RandomSampler
+from optuna.study import StudyDirection
+from optuna.trial import FrozenTrial, TrialState
+from scipy.stats import qmc
+from threadpoolctl import threadpool_limits
+
+from porofilm.errors import InputError
+from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate
+from porofilm.optimize.maximize import maximize_mixed
+from porofilm.optimize.sampler import space_distributions
+from porofilm.optimize.space import DesignSpace
+from porofilm.torch_threads import torch_threads as using_torch_threads
+from porofilm.validation import check_int_range
+
+Design = Mapping[str, int | float]
+INFEASIBLE_PENALTY = 1e6
+"""Subtracted from the log acquisition of a design that breaks a known constraint (several
+decades below any feasible candidate's, so that none is chosen while a feasible one exists)."""
+SOBOL_POOL = 1 << 14
+"""Length of the scrambled Sobol sequence from which the feasible start points are taken."""
+
+
+@dataclass(frozen=True)
+class ParetoSettings:
+    """How :class:`ParetoSampler` chooses designs.
+
+    n_init: Sobol start points before BO begins. raw_samples / n_restarts: the acquisition
+    search (:func:`~porofilm.optimize.maximize.maximize_mixed`). mc_samples: quasi-Monte Carlo
+    draws of the posterior in qLogNEHVI. noisy: learn each objective's noise (simulations);
+    else interpolate. reference_point: one value per objective in the study's own units and
+    directions, the worst value still worth anything (None: 10 % of the observed range beyond
+    the observed nadir, BoTorch's ``infer_reference_point``).
+    """
+
+    n_init: int = 10
+    raw_samples: int = 1024
+    n_restarts: int = 6
+    mc_samples: int = 128
+    noisy: bool = True
+    fit_restarts: int = 2
+    reference_point: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        check_int_range("n_init", self.n_init, 1, 100_000)
+        check_int_range("raw_samples", self.raw_samples, 1, 1 << 20)
+        check_int_range("n_restarts", self.n_restarts, 1, 10_000)
+        check_int_range("mc_samples", self.mc_samples, 8, 1 << 16)
+        check_int_range("fit_restarts", self.fit_restarts, 1, 100)
+        if self.reference_point is not None:
+            point = tuple(self.reference_point)
+            if len(point) < 2 or not all(isinstance(v, int | float) and math.isfinite(v) for v in point):
+                raise InputError("reference_point", self.reference_point, "must be two or more finite numbers")
+
+
+def _set_user_attr(study: optuna.Study, trial: FrozenTrial, key: str, value: object) -> None:
+    study._storage.set_trial_user_attr(trial._trial_id, key, value)
+
+
+class ParetoSampler(BaseSampler):
+    """Multi-objective BO (qLogNEHVI) over a :class:`DesignSpace` as an Optuna sampler.
+
+    space: the design space; settings: :class:`ParetoSettings`; seed: Sobol scrambling, fits
+    and acquisition draws; concurrency: c of the schedule (module docstring); feasible: known
+    constraint, design -> bool (None: every design is allowed); torch_threads: torch threads
+    while fitting (1 keeps the proposals independent of the host).
+    """
+
+    def __init__(
+        self,
+        space: DesignSpace,
+        settings: ParetoSettings | None = None,
+        seed: int = 0,
+        *,
+        concurrency: int = 1,
+        feasible: Callable[[Design], bool] | None = None,
+        torch_threads: int | None = 1,
+    ) -> None:
+        if not isinstance(space, DesignSpace):
+            raise InputError("space", space, "must be a DesignSpace")
+        settings = settings if settings is not None else ParetoSettings()
+        if not isinstance(settings, ParetoSettings):
+            raise InputError("settings", settings, "must be a ParetoSettings")
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise InputError("seed", seed, "must be an integer >= 0")
+        self.space = space
+        self.settings = settings
+        self.seed = int(seed)
+        self.concurrency = check_int_range("concurrency", concurrency, 1, 1 << 20)
+        self.feasible = feasible if feasible is not None else (lambda design: True)
+        self.torch_threads = None if torch_threads is None else check_int_range("torch_threads", torch_threads, 1, 4096)
+        self.gp_settings = GPSettings(noisy=settings.noisy, fit_restarts=settings.fit_restarts)
+        self._sobol_units: np.ndarray | None = None
+
+    # -- the Optuna protocol -----------------------------------------------------------
+    def infer_relative_search_space(self, study: optuna.Study, trial: FrozenTrial) -> dict[str, BaseDistribution]:
+        return space_distributions(self.space)
+
+    def sample_relative(self, study: optuna.Study, trial: FrozenTrial,
+                        search_space: dict[str, BaseDistribution]) -> dict[str, int | float]:
+        if len(study.directions) < 2:
+            raise InputError("study", study.study_name, "ParetoSampler needs two or more objectives (directions)")
+        if "fixed_params" in trial.system_attrs or set(self.space.names) <= set(trial.params):
+            return {}
+        units, values, pending = self.history(study, trial.number)
+        signs = tuple(-1.0 if d == StudyDirection.MINIMIZE else 1.0 for d in study.directions)
+        design, phase = self.propose(trial.number, units, values, pending, signs)
+        _set_user_attr(study, trial, "phase", phase)
+        return design
+
+    def sample_independent(self, study, trial, param_name, param_distribution):
+        seed = int(np.random.SeedSequence([self.seed, trial.number, *param_name.encode()]).generate_state(1)[0])
+        return RandomSampler(seed=seed).sample_independent(study, trial, param_name, param_distribution)
+
+    # -- history -----------------------------------------------------------------------
+    def history(self, study: optuna.Study, number: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """(n, d) unit points and (n, m) values (maximization signs) of the observations
+        trial ``number`` conditions on, and its (p, d) pending points (or None)."""
+        signs = np.array([-1.0 if d == StudyDirection.MINIMIZE else 1.0 for d in study.directions])
+        units, values, pending = [], [], []
+        for t in study.get_trials(deepcopy=False):
+            if t.number >= number or not set(self.space.names) <= set(t.params):
+                continue
+            unit = self.space.to_unit({name: t.params[name] for name in self.space.names})
+            if t.number <= number - self.concurrency and t.state == TrialState.COMPLETE:
+                units.append(unit)
+                values.append(signs * np.asarray(t.values, dtype=float))
+            elif t.number > number - self.concurrency or t.state in (TrialState.RUNNING, TrialState.WAITING):
+                pending.append(unit)
+        d, m = self.space.dim, signs.size
+        return (np.array(units, dtype=float).reshape(-1, d), np.array(values, dtype=float).reshape(-1, m),
+                np.array(pending, dtype=float).reshape(-1, d) if pending else None)
+
+    # -- proposals ---------------------------------------------------------------------
+    def sobol_design(self, index: int) -> dict[str, int | float]:
+        """The ``index``-th feasible point of the scrambled Sobol sequence seeded with the seed."""
+        if self._sobol_units is None:
+            points = qmc.Sobol(self.space.dim, scramble=True, seed=self.seed).random(SOBOL_POOL)
+            keep = [u for u in points if self.feasible(self.space.from_uniform(u))]
+            if not keep:
+                raise InputError("feasible", "every design", "must allow some design of the space")
+            self._sobol_units = np.array(keep)
+        return self.space.from_uniform(self._sobol_units[index % len(self._sobol_units)])
+
+    def propose(self, number: int, units: np.ndarray, values: np.ndarray, pending: np.ndarray | None = None,
+                signs: Sequence[float] | None = None) -> tuple[dict[str, int | float], str]:
+        """(design, phase) for trial ``number`` from observations ``units`` (n, d) and
+        ``values`` (n, m), maximized, and ``pending`` (p, d) unit points; ``signs``: +1 for a
+        maximized, -1 for a minimized objective (how the settings' reference point is turned
+        to maximization; default all +1)."""
+        if number < self.settings.n_init or len(values) < 2:
+            return self.sobol_design(number), "sobol"
+        with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"), \
+                using_torch_threads(self.torch_threads):
+            warnings.simplefilter("ignore")
+            return self._propose_bo(number, units, values, pending, signs), "bo"
+
+    def fit(self, units: np.ndarray, values: np.ndarray, number: int = 0):
+        """One GP per objective on (n, d) unit points and (n, m) values, as a ModelListGP."""
+        from botorch.models import ModelListGP
+
+        train_x = torch.as_tensor(units, dtype=DTYPE)
+        models = [fit_surrogate(train_x, torch.as_tensor(values[:, [j]], dtype=DTYPE), self.gp_settings,
+                                seed=self.seed + 7919 * j + number) for j in range(values.shape[1])]
+        return ModelListGP(*models)
+
+    def reference_point(self, values: np.ndarray, signs: Sequence[float] | None = None) -> torch.Tensor:
+        """The reference point in maximization signs: the settings' (times ``signs``, +1 or -1
+        per objective), else inferred from ``values`` (n, m)."""
+        from botorch.utils.multi_objective.hypervolume import infer_reference_point
+        from botorch.utils.multi_objective.pareto import is_non_dominated
+
+        if self.settings.reference_point is not None:
+            signs = np.ones(values.shape[1]) if signs is None else np.asarray(signs, dtype=float)
+            return torch.as_tensor(signs * np.asarray(self.settings.reference_point, dtype=float), dtype=DTYPE)
+        y = torch.as_tensor(values, dtype=DTYPE)
+        return infer_reference_point(y[is_non_dominated(y)])
+
+    def _propose_bo(self, number, units, values, pending, signs) -> dict[str, int | float]:
+        from botorch.acquisition.multi_objective.logei import qLogNoisyExpectedHypervolumeImprovement
+        from botorch.sampling import SobolQMCNormalSampler
+
+        if self.settings.reference_point is not None and len(self.settings.reference_point) != values.shape[1]:
+            raise InputError("reference_point", self.settings.reference_point,
+                             f"must give one value per objective ({values.shape[1]})")
+        model = self.fit(units, values, number)
+        train_x = torch.as_tensor(units, dtype=DTYPE)
+        pending_x = torch.as_tensor(pending, dtype=DTYPE) if pending is not None else None
+        acquisition = qLogNoisyExpectedHypervolumeImprovement(
+            model, ref_point=self.reference_point(values, signs), X_baseline=train_x,
+            sampler=SobolQMCNormalSampler(torch.Size([self.settings.mc_samples]), seed=self.seed + number),
+            X_pending=pending_x, prune_baseline=True,
+        )
+        space = self.space
+
+        def penalized(x: torch.Tensor) -> torch.Tensor:
+            value = acquisition(x)
+            allowed = torch.tensor([bool(self.feasible(space.from_unit(row))) for row in x[:, 0].detach().numpy()])
+            return torch.where(allowed, value, value - INFEASIBLE_PENALTY)
+
+        bounds = torch.stack([torch.zeros(space.dim, dtype=DTYPE), torch.ones(space.dim, dtype=DTYPE)])
+        x, _ = maximize_mixed(
+            penalized, bounds, space.integer_columns, torch.as_tensor(space.integer_grid_unit(), dtype=DTYPE),
+            raw_samples=self.settings.raw_samples, n_restarts=self.settings.n_restarts,
+            seed=self.seed * 100_003 + number, exclude=pending_x,
+        )
+        design = space.from_unit(x.numpy())
+        if not self.feasible(design):  # the search left the feasible set: the next feasible Sobol point
+            design = self.sobol_design(number)
+        return design
+
+
+def hypervolume(values: np.ndarray, reference_point: Sequence[float], directions: Sequence[str]) -> float:
+    """Hypervolume dominated by ``values`` (n, m) over ``reference_point`` (m,), both in the
+    objectives' own units, with ``directions`` "maximize" or "minimize" per objective; points
+    not better than the reference point in every objective add nothing."""
+    from botorch.utils.multi_objective.hypervolume import Hypervolume
+    from botorch.utils.multi_objective.pareto import is_non_dominated
+
+    signs = np.array([1.0 if d == "maximize" else -1.0 for d in directions])
+    y = torch.as_tensor(np.asarray(values, dtype=float).reshape(-1, signs.size) * signs, dtype=DTYPE)
+    ref = torch.as_tensor(np.asarray(reference_point, dtype=float) * signs, dtype=DTYPE)
+    y = y[(y > ref).all(dim=-1)]
+    if y.shape[0] == 0:
+        return 0.0
+    return float(Hypervolume(ref).compute(y[is_non_dominated(y)]))
