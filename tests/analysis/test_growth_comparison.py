@@ -64,3 +64,27 @@ def test_comparison_block_averages_each_side_over_its_runs():
     assert block["design_regions"]["objective_runs"] == [25, 75]
     assert block["reference_regions"]["material"] == pytest.approx(50.0)
     assert block["crossover"]["design_ahead_from"] == 0
+
+
+def test_report_compares_the_shown_design_with_the_unconfined_references(tmp_path):
+    from analysis_fixtures import scenario_mapping, write_checkpoint_scenario, write_run, write_unconfined_run
+
+    from porofilm.analysis.report import build_report
+    from porofilm.analysis.runs import read_run
+
+    designs = []
+    for seed in (1, 2):  # two runs of the design, growing faster than the references
+        path = write_run(tmp_path / f"membrane_s{seed}", family="membrane", n_unit=10, d_bar=0.5, seed=seed,
+                         growth=1.5, images=False)
+        write_checkpoint_scenario(path, scenario_mapping(seed=seed, n_unit=10, d_bar=0.5))
+        designs.append(read_run(path))
+    other = write_run(tmp_path / "other", family="membrane", n_unit=4, d_bar=0.3, seed=3, images=False)
+    write_checkpoint_scenario(other, scenario_mapping(seed=3))
+    references = [read_run(write_unconfined_run(tmp_path / f"unconfined_s{s}", seed=s, n_bio=0)) for s in (1, 2)]
+    stats = build_report([], tmp_path / "report", runs=[*designs, read_run(other)], reference_runs=references)
+    block = stats["growth_comparison"]
+    assert block["design_seeds"] == [1, 2] and block["reference_seeds"] == [1, 2]
+    assert block["crossover"]["design_ahead_from"] == 100  # level at step 0, ahead after
+    # the fixture's profile at step 12000: 12 (100 - k) in slice k of 0.5 um
+    assert block["design_regions"]["objective"] == sum(12 * (100 - k) for k in range(75, 100))
+    assert "Against unconfined growth" in (tmp_path / "report" / "index.html").read_text()

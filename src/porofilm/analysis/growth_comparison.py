@@ -83,6 +83,22 @@ def _mean_counts(runs: list[RunOutput], step: int) -> dict:
     }
 
 
+def comparable(runs: list[RunOutput]) -> list[RunOutput]:
+    """The runs that hold what a comparison reads: a time series, a z-profile and a scenario."""
+    return [run for run in runs if run.timeseries is not None and run.zprofile is not None
+            and run.scenario is not None]
+
+
+def first_design_runs(runs: list[RunOutput]) -> list[RunOutput]:
+    """The runs of the first scaffold design (family, N_unit, D) among ``runs``, in order."""
+    def design(run):
+        s = run.summary
+        return (s.get("family"), s.get("n_unit"), s.get("d_bar"))
+
+    scaffolded = [run for run in comparable(runs) if run.summary.get("family") not in (None, "unconfined", "none")]
+    return [run for run in scaffolded if design(run) == design(scaffolded[0])] if scaffolded else []
+
+
 def growth_against_reference(design_runs: list[RunOutput], reference_runs: list[RunOutput],
                              profile_step: int) -> dict:
     """The comparison block of a report: the design runs' label, the crossover

@@ -29,7 +29,7 @@ from porofilm.analysis.figure_data import (
 from porofilm.analysis.findings import findings_block, findings_sentences, format_number, run_block, run_sentences
 from porofilm.analysis.html import write_index
 from porofilm.analysis.runs import RunOutput
-from porofilm.analysis.growth_comparison import growth_against_reference
+from porofilm.analysis.growth_comparison import comparable, first_design_runs, growth_against_reference
 from porofilm.analysis.statistics import compare_studies, sample_statistics, target_efficiency
 from porofilm.analysis.surface import FittedSurface, best_sampled_mean, fit_surface
 from porofilm.analysis.trace import StudyTrace
@@ -84,7 +84,8 @@ def build_report(traces: list[StudyTrace], out_dir: Path | str, *,
     ``out_dir``; returns the statistics written to stats.json. ``comparison``: (a design's
     runs, unconfined runs) to compare as the paper's Figure 8 does
     (:func:`porofilm.analysis.growth_comparison.growth_against_reference`), as
-    stats["growth_comparison"]."""
+    stats["growth_comparison"]; by default the runs of the first scaffold design among
+    ``runs`` against ``reference_runs``."""
     if not traces and not runs and not reference_runs:
         raise InputError("report inputs", 0, "must give at least one study, trace or run")
     for t in traces:
@@ -247,8 +248,11 @@ def build_report(traces: list[StudyTrace], out_dir: Path | str, *,
             shutil.copyfile(path, target_dir / path.name)
             run_images.append({"run": run.label, "kind": kind, "step": step,
                                "png": str((target_dir / path.name).relative_to(out))})
-    if comparison is not None and comparison[0] and comparison[1]:
-        stats["growth_comparison"] = growth_against_reference(comparison[0], comparison[1], zprofile_step)
+    if comparison is None:
+        comparison = (first_design_runs(shown_runs), list(reference_runs))
+    design_runs, unconfined_runs = comparable(comparison[0]), comparable(comparison[1])
+    if design_runs and unconfined_runs:
+        stats["growth_comparison"] = growth_against_reference(design_runs, unconfined_runs, zprofile_step)
     stats["run"] = run_block(traces, labels, facts, list(reference_runs), list(reference_traces),
                              __version__, reference_facts)
     stats["findings"] = findings_block(traces, list(reference_runs), list(reference_traces), facts,
