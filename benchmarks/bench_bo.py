@@ -26,7 +26,7 @@ import numpy as np
 from porofilm.optimize.sampler import BayesianSampler, SamplerSettings, make_sampler
 from porofilm.optimize.space import IntParam
 from porofilm.optimize.study import evaluation_seed
-from porofilm.optimize.test_functions import TEST_OBJECTIVES, TestObjective, objective_minimum, objective_space
+from porofilm.optimize.benchmark_problems import BENCHMARK_OBJECTIVES, BenchmarkObjective, objective_minimum, objective_space
 from porofilm.torch_threads import torch_threads
 
 PORO_METHODS = ("logei", "ei", "ucb", "paper-ei")
@@ -38,7 +38,7 @@ def _sobol_designs(name: str, seed: int, n_init: int) -> list[dict]:
 
 
 def run_porofilm(name, acquisition, seed, n_init, evals):
-    f, space = TestObjective(name), objective_space(name)
+    f, space = BenchmarkObjective(name), objective_space(name)
     sampler = make_sampler(space, SamplerSettings(acquisition=acquisition, n_init=n_init, noisy=f.noisy), seed)
     units, values, designs, times = [], [], [], []
     for k in range(evals):
@@ -53,7 +53,7 @@ def run_porofilm(name, acquisition, seed, n_init, evals):
 
 
 def run_random(name, seed, n_init, evals):
-    f, space = TestObjective(name), objective_space(name)
+    f, space = BenchmarkObjective(name), objective_space(name)
     rng = np.random.default_rng(seed)
     designs = _sobol_designs(name, seed, n_init) + [space.from_uniform(rng.random(space.dim)) for _ in range(evals - n_init)]
     return designs, [f(d, evaluation_seed(seed, k)) for k, d in enumerate(designs)], []
@@ -62,7 +62,7 @@ def run_random(name, seed, n_init, evals):
 def run_bayes_opt(name, seed, n_init, evals):
     from bayes_opt import BayesianOptimization, acquisition
 
-    f, space = TestObjective(name), objective_space(name)
+    f, space = BenchmarkObjective(name), objective_space(name)
     bounds = {p.name: (p.low, p.high + 1 - 1e-9) if isinstance(p, IntParam) else (p.low, p.high) for p in space.params}
 
     def floor(params):
@@ -93,7 +93,7 @@ def run_optuna_gp(name, seed, n_init, evals):
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    f, space = TestObjective(name), objective_space(name)
+    f, space = BenchmarkObjective(name), objective_space(name)
     study = optuna.create_study(sampler=optuna.samplers.GPSampler(seed=seed, n_startup_trials=n_init, deterministic_objective=not f.noisy))
     for design in _sobol_designs(name, seed, n_init):
         study.enqueue_trial(design)
@@ -114,7 +114,7 @@ def run_optuna_gp(name, seed, n_init, evals):
 
 
 def log_regret(name, designs, values, upto):
-    f = TestObjective(name)
+    f = BenchmarkObjective(name)
     best = int(np.argmin(values[:upto]))
     return math.log10(max(f.noise_free(designs[best]) - objective_minimum(name), 1e-12))
 
@@ -140,7 +140,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--evals", type=int, default=40)
     parser.add_argument("--n-init", type=int, default=10)
-    parser.add_argument("--problems", nargs="+", default=list(TEST_OBJECTIVES), choices=TEST_OBJECTIVES)
+    parser.add_argument("--problems", nargs="+", default=list(BENCHMARK_OBJECTIVES), choices=BENCHMARK_OBJECTIVES)
     parser.add_argument("--methods", nargs="+", default=None)
     parser.add_argument("--large", type=int, default=500, help="observations for the timing of one suggestion (0: skip)")
     parser.add_argument("--record", default=None, help="JSON-lines file: every finished run is appended, runs found there are skipped")
@@ -196,7 +196,7 @@ def main() -> None:
 def _large(n_observations: int) -> None:
     print(f"\nseconds for one suggestion with {n_observations} observations (median of 3)")
     for name in ("branin-mi", "hartmann6-noisy"):
-        f, space = TestObjective(name), objective_space(name)
+        f, space = BenchmarkObjective(name), objective_space(name)
         rng = np.random.default_rng(0)
         designs = [space.from_uniform(u) for u in rng.random((n_observations, space.dim))]
         values = np.array([-f(d, k) for k, d in enumerate(designs)])

@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from porofilm.runs import prepare, with_overrides
+from porofilm.run_directory import prepare, with_overrides
 from porofilm.scenario import load_scenario
 
 NUFEB_UNCONFINED_CPU_S = 25.7

@@ -12,7 +12,7 @@ import numpy as np
 
 from porofilm.geometry.custom import VoxelScaffold
 from porofilm.geometry.export import export_stl
-from porofilm.runs import with_overrides
+from porofilm.run_directory import with_overrides
 from porofilm.scenario import load_scenario
 from porofilm.sim.simulation import Simulation
 

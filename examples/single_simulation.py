@@ -8,7 +8,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from porofilm.observe.render import render_slice
-from porofilm.runs import prepare, with_overrides
+from porofilm.run_directory import prepare, with_overrides
 from porofilm.scenario import load_scenario
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "runs/example-membrane")

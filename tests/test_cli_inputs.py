@@ -110,7 +110,7 @@ def test_resume_from_a_damaged_checkpoint_is_refused_and_leaves_the_files(monkey
 
 
 def test_a_checkpoint_cut_short_is_damaged(monkeypatch, capsys, tmp_path):
-    from porofilm.runs import prepare, with_overrides
+    from porofilm.run_directory import prepare, with_overrides
     from porofilm.scenario import load_scenario
 
     scenario = with_overrides(load_scenario("quick"), steps=1)
@@ -151,7 +151,7 @@ def test_a_failed_optimize_leaves_no_empty_out_folder(monkeypatch, capsys, tmp_p
 
 def test_input_errors_come_before_any_progress_bar(monkeypatch, capsys, tmp_path):
     from porofilm.optimize.study import optimize
-    from porofilm.optimize.test_functions import objective_space
+    from porofilm.optimize.benchmark_problems import objective_space
 
     # a study of seed 1; asking for it with seed 0 is refused once the storage is open
     optimize(lambda params, seed: 0.0, objective_space("branin"), 1, storage=f"sqlite:///{tmp_path / 's.db'}",

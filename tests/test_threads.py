@@ -38,7 +38,7 @@ def test_a_run_sets_its_threads_while_it_advances_and_restores_them():
 def test_a_simulation_records_its_thread_setting(tmp_path):
     import h5py
 
-    from porofilm.runs import prepare, with_overrides
+    from porofilm.run_directory import prepare, with_overrides
     from porofilm.scenario import load_scenario
     from porofilm.sim.simulation import Simulation
 

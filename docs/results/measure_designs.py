@@ -57,7 +57,7 @@ SEEDS = (1, 2, 3)
 
 def set_scenario(name: str, law: str, design: str, seed: int):
     """The scenario of one run of set ``name``."""
-    from porofilm.runs import with_overrides
+    from porofilm.run_directory import with_overrides
     from porofilm.scenario import BoxSpec, GridSpec, load_scenario
 
     base = load_scenario("unconfined" if name == "paper-scale" else "quick")
@@ -124,7 +124,7 @@ def main() -> None:
                 if not (run_dir / "summary.json").is_file():
                     code = (
                         f"import sys; sys.path.insert(0, {str(HERE)!r}); import measure_designs as m; "
-                        f"from porofilm.runs import run_scenario; "
+                        f"from porofilm.run_directory import run_scenario; "
                         f"run_scenario(m.set_scenario({args.set!r}, {law!r}, {design!r}, {seed}), m.Path({str(run_dir)!r}))"
                     )
                     subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, "NUMBA_NUM_THREADS": "1"})

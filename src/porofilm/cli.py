@@ -65,7 +65,7 @@ def simulate(
     threads: Annotated[Optional[int], typer.Option(help=THREADS_HELP)] = None,
 ) -> None:
     """Run one biofilm simulation and write its outputs."""
-    from porofilm.runs import prepare, with_overrides
+    from porofilm.run_directory import prepare, with_overrides
     from porofilm.scenario import load_scenario
     from porofilm.sim.simulation import Simulation
     from porofilm.validation import check_int_range, check_output_dir

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from porofilm.evaluation import EvaluationResult
-from porofilm.runs import run_scenario, with_overrides
+from porofilm.run_directory import run_scenario, with_overrides
 from porofilm.scenario import Scenario, load_scenario
 
 FAMILY_NAMES = ("membrane", "lattice", "spheres")

@@ -219,7 +219,7 @@ def run_unconfined(plan: ReproductionPlan, out: Path, seed: int, say: Progress,
                    threads: int | None = None) -> list[Path]:
     """Unconfined growth with replicate seeds, in this process (``threads``: kernel threads,
     default chosen from the particle count); returns the run directories."""
-    from porofilm.runs import run_scenario, with_overrides
+    from porofilm.run_directory import run_scenario, with_overrides
     from porofilm.scenario import load_scenario
 
     base = load_scenario(plan.scenario or "unconfined")
@@ -260,7 +260,7 @@ def reproduce(scale: str, out: Path, *, workers: int | None = None, threads: int
 def write_report(plan: ReproductionPlan, out: Path, storage: str, references: list[Path], say: Progress) -> Path:
     """One report of every study, sweep and reference in ``out``."""
     from porofilm.analysis.report import build_report
-    from porofilm.analysis.runs import read_run
+    from porofilm.analysis.run_results import read_run
     from porofilm.analysis.trace import find_characterization_studies, find_optimization_studies, load_study
 
     traces = [load_study(storage, name) for name in find_optimization_studies(storage)]
@@ -296,7 +296,7 @@ def write_report(plan: ReproductionPlan, out: Path, storage: str, references: li
 def _replicate_runs(characterizations, name: str) -> list:
     """The finished runs of the one-design characterization study ``name`` (the best design's
     replicates, :func:`run_optimum_replicates`)."""
-    from porofilm.analysis.runs import read_run
+    from porofilm.analysis.run_results import read_run
 
     runs = []
     for trace in characterizations:

@@ -19,7 +19,7 @@ from analysis_fixtures import (
 from porofilm.analysis.findings import format_number
 
 from porofilm.analysis.report import build_report
-from porofilm.analysis.runs import read_run
+from porofilm.analysis.run_results import read_run
 from porofilm.analysis.trace import load_study
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

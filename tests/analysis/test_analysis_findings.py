@@ -14,7 +14,7 @@ from porofilm import __version__
 from porofilm.analysis.design_space import DEFAULT_TARGETS, PAPER_BOX_M, family_bounds, target_on_box
 from porofilm.analysis.findings import findings_sentences, format_number, run_sentences
 from porofilm.analysis.report import build_report
-from porofilm.analysis.runs import read_run
+from porofilm.analysis.run_results import read_run
 from porofilm.analysis.statistics import difference_interval
 from porofilm.analysis.trace import load_study
 

@@ -3,7 +3,7 @@ import pytest
 from analysis_fixtures import add_family_study, write_run
 
 from porofilm.analysis.figure_data import particle_histories, z_profiles
-from porofilm.analysis.runs import read_run, recorded_profile_steps, z_slice_counts
+from porofilm.analysis.run_results import read_run, recorded_profile_steps, z_slice_counts
 from porofilm.analysis.trace import find_optimization_studies, load_study
 from porofilm.errors import InputError
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from porofilm.analysis.growth_comparison import crossover, growth_against_reference, region_counts
-from porofilm.analysis.runs import RunOutput
+from porofilm.analysis.run_results import RunOutput
 
 REGIONS = {"initial_z_m": [0.0, 10e-6], "material_z_m": [10e-6, 30e-6], "objective_z_m": [30e-6, 40e-6]}
 STEPS = np.arange(0, 1100, 100.0)

@@ -6,7 +6,7 @@ import time
 from dataclasses import dataclass
 
 from porofilm.evaluation import EvaluationResult
-from porofilm.optimize.test_functions import branin
+from porofilm.optimize.benchmark_problems import branin
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from optuna.trial import TrialState
 
 from porofilm.optimize import optimize
 from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
-from porofilm.optimize.test_functions import objective_space
+from porofilm.optimize.benchmark_problems import objective_space
 
 distributed = pytest.importorskip("distributed")
 

@@ -20,7 +20,7 @@ from typer.testing import CliRunner
 
 from porofilm.errors import ClusterStartError, InputError
 from porofilm.optimize.command import jobqueue_cluster
-from porofilm.optimize.test_functions import TestObjective
+from porofilm.optimize.benchmark_problems import BenchmarkObjective
 
 pytest.importorskip("dask_jobqueue")
 
@@ -116,7 +116,7 @@ def test_a_cluster_study_submits_jobs_runs_on_their_workers_and_cancels_them(tmp
     study = optuna.load_study(study_name="branin-logei-seed0", storage=f"sqlite:///{tmp_path / 'study' / 'branin-logei-seed0.db'}")
     complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     assert len(complete) == 6
-    f = TestObjective("branin")
+    f = BenchmarkObjective("branin")
     for trial in complete:
         assert trial.value == pytest.approx(f(trial.params, 0))
 

@@ -23,7 +23,7 @@ from optuna.trial import TrialState
 
 from porofilm.optimize import optimize
 from porofilm.optimize.executors import ProcessExecutor
-from porofilm.optimize.test_functions import objective_space
+from porofilm.optimize.benchmark_problems import objective_space
 
 pytest.importorskip("distributed")
 pytest.importorskip("psycopg2", reason="psycopg2 (PostgreSQL's Python driver) is not installed")
@@ -100,7 +100,7 @@ _SCRIPT = textwrap.dedent(
     from objectives import SlowBranin
     from porofilm.optimize import optimize
     from porofilm.optimize.executors import DaskExecutor
-    from porofilm.optimize.test_functions import objective_space
+    from porofilm.optimize.benchmark_problems import objective_space
 
     if __name__ == "__main__":
         executor = DaskExecutor(Client(sys.argv[3], timeout=60), owns_client=True)

@@ -9,7 +9,7 @@ from porofilm.errors import InputError
 from porofilm.optimize import optimize
 from porofilm.optimize.executors import ProcessExecutor
 from porofilm.optimize.sampler import BayesianSampler, SamplerSettings, SeedRecipeSampler
-from porofilm.optimize.test_functions import BRANIN_MI_MINIMUM, branin, objective_space
+from porofilm.optimize.benchmark_problems import BRANIN_MI_MINIMUM, branin, objective_space
 
 SPACE = objective_space("branin-mi")
 optuna.logging.set_verbosity(optuna.logging.WARNING)

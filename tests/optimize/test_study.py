@@ -17,7 +17,7 @@ from porofilm.optimize import optimize
 from porofilm.cpu import usable_threads
 from porofilm.optimize.executors import ProcessExecutor
 from porofilm.optimize.study import evaluation_seed
-from porofilm.optimize.test_functions import BRANIN_MI_MINIMUM, TestObjective, objective_space
+from porofilm.optimize.benchmark_problems import BRANIN_MI_MINIMUM, BenchmarkObjective, objective_space
 
 SPACE = objective_space("branin-mi")
 
@@ -82,7 +82,7 @@ _SCRIPT = textwrap.dedent(
     sys.path.insert(0, {tests!r})
     from objectives import SlowBranin
     from porofilm.optimize import optimize
-    from porofilm.optimize.test_functions import objective_space
+    from porofilm.optimize.benchmark_problems import objective_space
 
     if __name__ == "__main__":
         optimize(SlowBranin(float(sys.argv[1])), objective_space("branin-mi"), 14, seed=11, storage=sys.argv[2],
@@ -136,7 +136,7 @@ def test_cli_runs_and_resumes_a_test_study(tmp_path):
     assert second.exit_code == 0, second.output
     study = optuna.load_study(study_name="branin-logei-seed0", storage=url)
     assert len(study.trials) == 9 and _summary(study.trials)[:6] == first_trials
-    f = TestObjective("branin")
+    f = BenchmarkObjective("branin")
     for t in study.trials:
         assert t.value == pytest.approx(f(t.params, 0))
 

@@ -5,7 +5,7 @@ N = 15 unit cell (3.33 um), so its holes are the paper's: 0.33 um at D = 0.1, 3 
 
 import pytest
 
-from porofilm.runs import prepare, with_overrides
+from porofilm.run_directory import prepare, with_overrides
 from porofilm.scenario import load_scenario
 
 

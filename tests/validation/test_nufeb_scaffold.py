@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from porofilm.runs import prepare
+from porofilm.run_directory import prepare
 
 RESULTS = Path(__file__).parents[2] / "docs" / "results"
 SLACK = {"het": 0.03, "eps": 0.04, "zmax_um": 0.10, "n_material": 0.15, "n_objective": 0.15}

@@ -7,7 +7,7 @@ By default one seed of each; ``-m validation`` runs three.
 
 import pytest
 
-from porofilm.runs import prepare, with_overrides
+from porofilm.run_directory import prepare, with_overrides
 from porofilm.scenario import load_scenario
 
 

@@ -80,7 +80,7 @@ def report_command(
 ) -> None:
     """Turn studies (or imported traces) into figures, tables, stats.json and index.html."""
     from porofilm.analysis.report import build_report
-    from porofilm.analysis.runs import read_run
+    from porofilm.analysis.run_results import read_run
     from porofilm.analysis.trace import (
         find_characterization_studies,
         find_optimization_studies,

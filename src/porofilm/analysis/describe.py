@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from porofilm.analysis.runs import read_scenario
+from porofilm.analysis.run_results import read_scenario
 from porofilm.analysis.trace import StudyTrace
 
 UM = 1e6

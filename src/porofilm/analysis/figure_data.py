@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from porofilm.analysis.design_space import DesignBounds, TargetRegion
-from porofilm.analysis.runs import RunOutput, particles_against_step, z_slice_counts
+from porofilm.analysis.run_results import RunOutput, particles_against_step, z_slice_counts
 from porofilm.analysis.statistics import (
     design_runs,
     difference_interval,

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from porofilm.analysis.describe import StudyLabels, region_text
-from porofilm.analysis.runs import RunOutput
+from porofilm.analysis.run_results import RunOutput
 from porofilm.analysis.statistics import design_runs, difference_interval, replicate_summary
 from porofilm.analysis.trace import StudyTrace
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from porofilm.analysis.runs import RunOutput, particles_against_step, z_slice_counts
+from porofilm.analysis.run_results import RunOutput, particles_against_step, z_slice_counts
 
 REGION_KEYS = {"initial": "initial_z_m", "material": "material_z_m", "objective": "objective_z_m"}
 

@@ -28,7 +28,7 @@ from porofilm.analysis.figure_data import (
 )
 from porofilm.analysis.findings import findings_block, findings_sentences, format_number, run_block, run_sentences
 from porofilm.analysis.html import write_index
-from porofilm.analysis.runs import RunOutput
+from porofilm.analysis.run_results import RunOutput
 from porofilm.analysis.growth_comparison import growth_against_reference
 from porofilm.analysis.statistics import compare_studies, sample_statistics, target_efficiency
 from porofilm.analysis.surface import FittedSurface, best_sampled_mean, fit_surface

@@ -28,9 +28,9 @@ _EXPORTS = {
     "InlineExecutor": "porofilm.optimize.executors",
     "ProcessExecutor": "porofilm.optimize.executors",
     "DaskExecutor": "porofilm.optimize.executors",
-    "TestObjective": "porofilm.optimize.test_functions",
-    "objective_space": "porofilm.optimize.test_functions",
-    "TEST_OBJECTIVES": "porofilm.optimize.test_functions",
+    "BenchmarkObjective": "porofilm.optimize.benchmark_problems",
+    "objective_space": "porofilm.optimize.benchmark_problems",
+    "BENCHMARK_OBJECTIVES": "porofilm.optimize.benchmark_problems",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -70,7 +70,7 @@ def _wait_for_a_worker(client, cluster, timeout_s: float) -> None:
 def optimize_command(
     family: Annotated[str | None, typer.Option(help="Scaffold family: membrane, lattice or spheres.")] = None,
     objective: Annotated[
-        str | None, typer.Option(help="Built-in test objective instead of a family: branin, hartmann6, branin-mi, hartmann6-noisy.")
+        str | None, typer.Option(help="Built-in benchmark objective instead of a family: branin, hartmann6, branin-mi, hartmann6-noisy.")
     ] = None,
     acquisition: Annotated[str, typer.Option(help="logei, ei, ucb, paper-ei or paper-ucb.")] = "logei",
     budget: Annotated[int, typer.Option(help="Trials in the study (resuming counts those already there).")] = 40,
@@ -94,7 +94,7 @@ def optimize_command(
     """Run or resume a Bayesian design study; run the same command again to resume it."""
     from porofilm.optimize.executors import check_scheduler_address
     from porofilm.optimize.sampler import ACQUISITIONS
-    from porofilm.optimize.test_functions import TEST_OBJECTIVES
+    from porofilm.optimize.benchmark_problems import BENCHMARK_OBJECTIVES
     from porofilm.outputs import removed_if_failed_and_empty
     from porofilm.storage import check_storage_url
     from porofilm.validation import check_output_dir
@@ -125,7 +125,7 @@ def optimize_command(
     if family is not None:
         check_choice("family", family, FAMILIES)
     else:
-        check_choice("objective", objective, TEST_OBJECTIVES)
+        check_choice("objective", objective, BENCHMARK_OBJECTIVES)
     with removed_if_failed_and_empty(out, out / "runs"):
         return _run_study(
             family, objective, acquisition, budget, workers, dask_scheduler, cluster, cluster_config, storage,
@@ -138,7 +138,7 @@ def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, 
     from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
     from porofilm.optimize.space import family_space
     from porofilm.optimize.study import optimize
-    from porofilm.optimize.test_functions import TestObjective, objective_space
+    from porofilm.optimize.benchmark_problems import BenchmarkObjective, objective_space
 
     if family is not None:
         from porofilm.objective import family_objective
@@ -148,7 +148,7 @@ def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, 
         direction, kind, label, noisy = "maximize", "family", family, True
     else:
         space = objective_space(objective)
-        fn = TestObjective(objective)
+        fn = BenchmarkObjective(objective)
         direction, kind, label, noisy = "minimize", "test", objective, fn.noisy
     name = study_name or f"{label}-{acquisition}-seed{seed}"
     if storage is None:

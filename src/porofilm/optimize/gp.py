@@ -33,7 +33,7 @@ from gpytorch.likelihoods import GaussianLikelihood
 from gpytorch.means import ConstantMean
 from gpytorch.priors import LogNormalPrior
 
-from porofilm.optimize.kernels import Matern52Kernel
+from porofilm.optimize.covariance import Matern52Kernel
 from porofilm.optimize.likelihood import FitProblem, Hyperparameters, fit_map
 from porofilm.validation import check_int_range, check_positive
 

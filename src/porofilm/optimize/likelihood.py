@@ -26,7 +26,7 @@ import numpy as np
 import torch
 from scipy.optimize import minimize
 
-from porofilm.optimize.kernels import matern52
+from porofilm.optimize.covariance import matern52
 
 DTYPE = torch.float64
 _JITTERS = (0.0, 1e-8, 1e-6)

@@ -321,7 +321,7 @@ class Simulation:
         checkpoint = read_checkpoint(out_dir / CHECKPOINT_NAME)
         scenario = scenario_from_json(checkpoint.scenario_json)
         if scaffold is None:
-            from porofilm.sim.setup import scaffold_for
+            from porofilm.sim.scaffold_build import scaffold_for
 
             scaffold = scaffold_for(scenario)
         scaffold = scaffold or None

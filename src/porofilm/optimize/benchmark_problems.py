@@ -1,4 +1,4 @@
-"""Built-in test objectives (minimized) for checking the optimizer in seconds.
+"""Built-in benchmark objectives (minimized) for checking the optimizer in seconds.
 
 - ``branin``: Branin-Hoo on x0 in [-5, 10], x1 in [0, 15]; minimum 0.397887 at three points
   (Dixon & Szego 1978; the form of Surjanovic & Bingham's Virtual Library of Simulation
@@ -24,7 +24,7 @@ import numpy as np
 from porofilm.optimize.space import DesignSpace, FloatParam, IntParam
 from porofilm.validation import check_choice
 
-TEST_OBJECTIVES = ("branin", "hartmann6", "branin-mi", "hartmann6-noisy")
+BENCHMARK_OBJECTIVES = ("branin", "hartmann6", "branin-mi", "hartmann6-noisy")
 HARTMANN6_NOISE_STD = 0.15
 
 _HARTMANN_ALPHA = np.array([1.0, 1.2, 3.0, 3.2])
@@ -65,8 +65,8 @@ BRANIN_MI_MINIMUM = 10 * (1 - 1 / (8 * math.pi)) * math.cos(3.0) + 10
 
 
 def objective_space(name: str) -> DesignSpace:
-    """The design space of a built-in test objective."""
-    check_choice("objective", name, TEST_OBJECTIVES)
+    """The design space of a built-in benchmark objective."""
+    check_choice("objective", name, BENCHMARK_OBJECTIVES)
     if name == "branin":
         return DesignSpace((FloatParam("x0", -5.0, 10.0), FloatParam("x1", 0.0, 15.0)))
     if name == "branin-mi":
@@ -75,8 +75,8 @@ def objective_space(name: str) -> DesignSpace:
 
 
 def objective_minimum(name: str) -> float:
-    """The known global minimum of a test objective (noise-free)."""
-    check_choice("objective", name, TEST_OBJECTIVES)
+    """The known global minimum of a benchmark objective (noise-free)."""
+    check_choice("objective", name, BENCHMARK_OBJECTIVES)
     return {
         "branin": BRANIN_MINIMUM,
         "branin-mi": BRANIN_MI_MINIMUM,
@@ -86,15 +86,15 @@ def objective_minimum(name: str) -> float:
 
 
 @dataclass(frozen=True)
-class TestObjective:
-    """A built-in test objective by name; ``noise_free(params)`` omits the noise."""
+class BenchmarkObjective:
+    """A built-in benchmark objective by name; ``noise_free(params)`` omits the noise."""
 
     __test__ = False  # not a pytest test class
 
     name: str
 
     def __post_init__(self) -> None:
-        check_choice("objective", self.name, TEST_OBJECTIVES)
+        check_choice("objective", self.name, BENCHMARK_OBJECTIVES)
 
     @property
     def noisy(self) -> bool:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from porofilm.errors import InputError
 from porofilm.scenario import Scenario
-from porofilm.sim.setup import scaffold_for
+from porofilm.sim.scaffold_build import scaffold_for
 from porofilm.sim.simulation import CHECKPOINT_NAME, RunSummary, Simulation
 
 

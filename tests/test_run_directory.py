@@ -4,7 +4,7 @@ import pytest
 
 from porofilm.errors import InputError
 from porofilm.objective import family_objective
-from porofilm.runs import run_scenario, with_overrides
+from porofilm.run_directory import run_scenario, with_overrides
 from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, RegionsSpec, Scenario, load_scenario
 
 
