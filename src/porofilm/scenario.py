@@ -254,7 +254,6 @@ class OutputParams:
     profile_slices: int = 100
     snapshot_every: int = 5000
     checkpoint_every: int = 1000
-    render: bool = False
 
     def __post_init__(self) -> None:
         check_int_range("output.profile_every", self.profile_every, 0, 10**9)

@@ -116,10 +116,6 @@ class Scaffold(ABC):
         """Signed distance (n,) in m at ``points`` (n, 3) in m: > 0 fluid, < 0 solid."""
         return self.sdf_and_gradient(points)[0]
 
-    def sdf_gradient(self, points) -> np.ndarray:
-        """Unit gradient (n, 3) of the signed distance, pointing from solid into fluid."""
-        return self.sdf_and_gradient(points)[1]
-
     def sample_grid(self, shape, spacing_m: float, origin_m=(0.0, 0.0, 0.0)) -> np.ndarray:
         """SDF (nx, ny, nz) in m at the cell centres origin + ((i, j, k) + 1/2) h."""
         nx, ny, nz = (int(n) for n in shape)

@@ -8,11 +8,11 @@ simulator calls :meth:`NutrientField.update` once per biology step, before growt
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from porofilm.errors import InputError
 from porofilm.nutrients.explicit_kernel import pseudo_time_iteration
@@ -25,15 +25,9 @@ from porofilm.params import MonodParams
 
 _MAX_BLOCK_SWEEPS = 30
 
-try:  # BLAS threads spinning on short vectors cost milliseconds per dot on a busy machine
-    from threadpoolctl import threadpool_limits
-except ImportError:  # pragma: no cover
-    threadpool_limits = None
-
 
 def _single_threaded_blas():
-    if threadpool_limits is None:  # pragma: no cover
-        return nullcontext()
+    # BLAS threads spinning on short vectors cost milliseconds per dot on a busy machine
     return threadpool_limits(limits=1, user_api="blas")
 
 

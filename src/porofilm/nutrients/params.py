@@ -76,11 +76,6 @@ class NutrientParams:
         """(S_bulk, O_bulk) in kg/m^3."""
         return (self.bulk_substrate_kg_m3, self.bulk_oxygen_kg_m3)
 
-    @property
-    def initial_kg_m3(self) -> tuple[float, float]:
-        """(S_0, O_0) in kg/m^3."""
-        return (self.initial_substrate_kg_m3, self.initial_oxygen_kg_m3)
-
 
 def _check_bool(field: str, value: object) -> None:
     if not isinstance(value, bool):

@@ -141,10 +141,6 @@ class DesignSpace:
     def integer_columns(self) -> tuple[int, ...]:
         return tuple(i for i, p in enumerate(self.params) if isinstance(p, IntParam))
 
-    @property
-    def float_columns(self) -> tuple[int, ...]:
-        return tuple(i for i, p in enumerate(self.params) if isinstance(p, FloatParam))
-
     def integer_grid_unit(self) -> np.ndarray:
         """Every combination of the integer parameters, as unit coordinates.
 
@@ -155,9 +151,6 @@ class DesignSpace:
             return np.zeros((1, 0))
         axes = [[p.to_unit(v) for v in p.values] for p in ints]
         return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(ints))
-
-    def n_integer_combinations(self) -> int:
-        return math.prod(p.high - p.low + 1 for p in self.params if isinstance(p, IntParam))
 
     def check(self, design: Mapping[str, object]) -> dict[str, int | float]:
         """Validate a design; return it with exact Python int/float values."""
