@@ -1,1 +1,2 @@
-"""Observables of a run and the files they are written to."""
+"""The files a run writes: CSV tables that truncate on resume, ``.vtp`` particle snapshots,
+PNG renders. Plain arrays and rows in, files out: nothing here knows the simulator."""

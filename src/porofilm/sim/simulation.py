@@ -24,7 +24,6 @@ import numpy as np
 
 from porofilm.cpu import KernelThreads, usable_threads
 from porofilm.errors import SimulationError
-from porofilm.observe.observables import population_row, profile_rows, TIMESERIES_COLUMNS, PROFILE_COLUMNS
 from porofilm.observe.table import CsvTable
 from porofilm.observe.vtk_points import write_vtp
 from porofilm.scenario import Scenario, scenario_from_json
@@ -32,6 +31,7 @@ from porofilm.sim.biology import Biology
 from porofilm.sim.checkpoint import Checkpoint, read_checkpoint, scenario_to_json, write_checkpoint
 from porofilm.sim.kernels import integrate
 from porofilm.sim.mechanics import Mechanics
+from porofilm.sim.observables import PROFILE_COLUMNS, TIMESERIES_COLUMNS, population_row, profile_rows
 from porofilm.sim.state import ParticleState
 from porofilm.validation import check_int_range
 
@@ -238,14 +238,14 @@ class Simulation:
     def _record(self, step: int) -> None:
         output = self.scenario.output
         if step % self.scenario.integration.biology_every == 0 or step == 0:
-            row = population_row(self, step)
+            row = population_row(self.state, self.field, self.scenario, step, self._last_bio)
             if self._tables is not None:
                 self._tables[0].append([row])
             self.last_row = row
         if self.out_dir is None:
             return
         if output.profile_every and step % output.profile_every == 0:
-            self._tables[1].append(profile_rows(self, step))
+            self._tables[1].append(profile_rows(self.state, self.scenario, step))
         if output.snapshot_every and step % output.snapshot_every == 0:
             self.write_snapshot(step)
         if output.checkpoint_every and step % output.checkpoint_every == 0 and step > 0:

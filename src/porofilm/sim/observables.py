@@ -1,10 +1,16 @@
-"""Observables recorded during a run: population and nutrient rows, z-profiles."""
+"""Observables recorded during a run: population and nutrient rows, z-profiles.
+
+Each is computed from what it names: the particles, the nutrient field, the scenario and the
+last biology step's report; :mod:`porofilm.observe` writes the rows.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from porofilm.sim.state import EPS, HET
+from porofilm.scenario import Scenario
+from porofilm.sim.biology import BiologyReport
+from porofilm.sim.state import EPS, HET, ParticleState
 
 TIMESERIES_COLUMNS = (
     "step", "time_s", "n_het", "n_eps", "n_total", "mass_het", "mass_eps", "mass_shell",
@@ -16,19 +22,20 @@ TIMESERIES_COLUMNS = (
 PROFILE_COLUMNS = ("step", "z_lo_m", "z_hi_m", "n_het", "n_eps", "n_total")
 
 
-def population_row(simulation, step: int) -> dict:
-    """One time-series row (masses in kg, concentrations in kg/m^3, fluxes in kg/s)."""
-    state = simulation.state
+def population_row(
+    state: ParticleState, field, scenario: Scenario, step: int, biology: BiologyReport | None
+) -> dict:
+    """One time-series row at ``step`` (masses in kg, concentrations in kg/m^3, fluxes in kg/s);
+    ``field``: the nutrient field; ``biology``: the last biology step's report (None before it)."""
     species = state.live("species")
     mass = state.live("mass")
     z = state.live("positions")[:, 2]
     het = species == HET
-    low, high = simulation.scenario.regions.objective_z_m
-    report = simulation._last_bio.nutrient_report if simulation._last_bio is not None else None
-    field = simulation.field
+    low, high = scenario.regions.objective_z_m
+    report = biology.nutrient_report if biology is not None else None
     return {
         "step": step,
-        "time_s": step * simulation.scenario.integration.dt_s,
+        "time_s": step * scenario.integration.dt_s,
         "n_het": int(het.sum()),
         "n_eps": int((species == EPS).sum()),
         "n_total": int(state.count),
@@ -39,8 +46,8 @@ def population_row(simulation, step: int) -> dict:
         "mean_o2": float(getattr(report, "mean_oxygen", np.mean(field.oxygen))),
         "n_objective": int(np.count_nonzero((z >= low) & (z <= high))),
         "max_z_m": float(z.max(initial=0.0)),
-        "divisions": simulation._last_bio.divisions if simulation._last_bio is not None else 0,
-        "extractions": simulation._last_bio.extractions if simulation._last_bio is not None else 0,
+        "divisions": biology.divisions if biology is not None else 0,
+        "extractions": biology.extractions if biology is not None else 0,
         "nutrient_iterations": int(getattr(report, "iterations", 0)),
         "nutrient_converged": bool(getattr(report, "converged", True)),
         "substrate_flux_in_kg_s": float(getattr(report, "substrate_flux_in_kg_s", 0.0)),
@@ -61,12 +68,10 @@ def z_profile(positions: np.ndarray, species: np.ndarray, height_m: float, slice
     return edges, het, eps
 
 
-def profile_rows(simulation, step: int) -> list[dict]:
-    """The z-profile at this step as table rows."""
-    state = simulation.state
+def profile_rows(state: ParticleState, scenario: Scenario, step: int) -> list[dict]:
+    """The z-profile at ``step`` as table rows (the scenario's box height and slice count)."""
     edges, het, eps = z_profile(
-        state.live("positions"), state.live("species"), simulation.scenario.box.lz_m,
-        simulation.scenario.output.profile_slices,
+        state.live("positions"), state.live("species"), scenario.box.lz_m, scenario.output.profile_slices,
     )
     return [
         {"step": step, "z_lo_m": float(edges[k]), "z_hi_m": float(edges[k + 1]), "n_het": int(het[k]),
