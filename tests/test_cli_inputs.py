@@ -192,3 +192,15 @@ def test_help_shows_ranges_scenarios_and_the_cluster_table(monkeypatch, capsys):
     assert "[cluster]" in optimize
     for verb in ("simulate", "optimize", "characterize", "reproduce", "demo"):
         assert "--threads" in help_text(monkeypatch, capsys, verb), verb
+
+
+def test_resuming_a_run_written_with_other_columns_exits_2_naming_the_file(monkeypatch, capsys, tmp_path):
+    from porofilm.run_directory import prepare, with_overrides
+    from porofilm.scenario import load_scenario
+
+    prepare(with_overrides(load_scenario("quick"), steps=1), tmp_path / "run").run()
+    table = tmp_path / "run" / "zprofile.csv"
+    table.write_text(table.read_text().replace("n_eps,", "", 1))  # a column an older version lacked
+    code, err = run_cli(monkeypatch, capsys, "simulate", "--resume", tmp_path / "run", "--steps", "2")
+    assert code == 2, err
+    assert str(table) in err and "another version" in err

@@ -115,3 +115,16 @@ def test_resume_from_checkpoint_is_bit_identical(tmp_path, constant_field):
     assert rows_whole == rows_part
     assert (tmp_path / "whole" / "zprofile.csv").read_text() == (tmp_path / "part" / "zprofile.csv").read_text()
     assert (tmp_path / "part" / "snapshots" / "particles_0000400.vtp").exists()
+
+
+def test_resuming_a_run_whose_tables_have_another_header_is_refused(tmp_path, constant_field):
+    from porofilm.errors import InputError
+
+    scenario = small_scenario(steps=200, output=OutputParams(checkpoint_every=100))
+    Simulation(scenario, out_dir=tmp_path / "run", nutrient_field=constant_field((4, 4, 4))).run()
+    table = tmp_path / "run" / "timeseries.csv"
+    header, *rows = table.read_text().splitlines()
+    table.write_text("\n".join([header.replace("mean_o2,", ""), *rows]) + "\n")  # an older layout
+    with pytest.raises(InputError, match="timeseries.csv") as refused:
+        Simulation.resume(tmp_path / "run", nutrient_field=constant_field((4, 4, 4)))
+    assert "another version" in str(refused.value)
