@@ -9,7 +9,6 @@ from pathlib import Path
 
 from porofilm.errors import InputError
 from porofilm.scenario import Scenario
-from porofilm.sim.scaffold_build import scaffold_for
 from porofilm.sim.simulation import CHECKPOINT_NAME, RunSummary, Simulation
 
 
@@ -66,7 +65,7 @@ def with_overrides(
 def prepare(scenario: Scenario, out_dir: Path | None, threads: int | None = None) -> Simulation:
     """Validate everything (the scaffold too) before anything is written, then set up the run
     (``threads``: see :class:`porofilm.sim.simulation.Simulation`)."""
-    return Simulation(scenario, out_dir=out_dir, scaffold=scaffold_for(scenario), threads=threads)
+    return Simulation(scenario, out_dir=out_dir, threads=threads)
 
 
 def run_scenario(

@@ -105,7 +105,7 @@ def test_resume_from_checkpoint_is_bit_identical(tmp_path, constant_field):
     whole.run()
     part = Simulation(scenario, out_dir=tmp_path / "part", nutrient_field=constant_field((4, 4, 4)))
     part.run(until_step=450)  # "interrupted" after the checkpoint at step 300
-    resumed = Simulation.resume(tmp_path / "part", nutrient_field=constant_field((4, 4, 4)), scaffold=False)
+    resumed = Simulation.resume(tmp_path / "part", nutrient_field=constant_field((4, 4, 4)))
     assert resumed.step == 450
     resumed.run()
     a, b = whole.state.to_arrays(), resumed.state.to_arrays()
@@ -115,6 +115,20 @@ def test_resume_from_checkpoint_is_bit_identical(tmp_path, constant_field):
     assert rows_whole == rows_part
     assert (tmp_path / "whole" / "zprofile.csv").read_text() == (tmp_path / "part" / "zprofile.csv").read_text()
     assert (tmp_path / "part" / "snapshots" / "particles_0000400.vtp").exists()
+
+
+def test_a_simulation_builds_the_scaffold_its_scenario_names(constant_field):
+    from porofilm.geometry import Membrane
+    from porofilm.scenario import ScaffoldSpec
+
+    scenario = small_scenario(scaffold=ScaffoldSpec(family="membrane", n_unit=4, d_bar=0.3, contact="wall"))
+    sim = Simulation(scenario, nutrient_field=constant_field((4, 4, 4)))
+    assert isinstance(sim.scaffold, Membrane)
+    assert (sim.scaffold.n_unit, sim.scaffold.d_bar) == (4, 0.3)
+    assert sim.scaffold.box_m == scenario.box.lengths
+    assert sim.scaffold.material_z_m == scenario.regions.material_z_m
+    assert sim.mechanics.scaffold_kernel is not None
+    assert Simulation(small_scenario(), nutrient_field=constant_field((4, 4, 4))).scaffold is None
 
 
 def test_resuming_a_run_whose_tables_have_another_header_is_refused(tmp_path, constant_field):

@@ -31,6 +31,7 @@ from porofilm.sim.biology import Biology
 from porofilm.sim.checkpoint import Checkpoint, read_checkpoint, scenario_to_json, write_checkpoint
 from porofilm.sim.kernels import integrate
 from porofilm.sim.mechanics import Mechanics
+from porofilm.sim.scaffold_build import scaffold_for
 from porofilm.sim.observables import PROFILE_COLUMNS, TIMESERIES_COLUMNS, population_row, profile_rows
 from porofilm.sim.state import ParticleState
 from porofilm.validation import check_int_range
@@ -90,6 +91,10 @@ def default_nutrient_field(scenario: Scenario, solid_mask: np.ndarray | None):
 class Simulation:
     """A biofilm simulation of one scenario, optionally writing its outputs to ``out_dir``.
 
+    ``scaffold``: the porous solid; None builds the one the scenario's ``[scaffold]`` table
+    names (none for family "none"). ``nutrient_field`` and ``state``: None start the scenario's
+    own (its nutrient mode on its grid, its inoculum).
+
     ``threads``: numba threads for its kernels, 1..cores; None chooses them from the particle
     count at every list rebuild, up to the calling thread's numba thread count (see
     :class:`porofilm.cpu.KernelThreads`). The trajectory is the same on any thread count; the
@@ -108,6 +113,8 @@ class Simulation:
     ):
         self.scenario = scenario
         self.threads = None if threads is None else check_int_range("threads", threads, 1, usable_threads())
+        if scaffold is None:
+            scaffold = scaffold_for(scenario)
         self.scaffold = scaffold
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.state = state if state is not None else seed_inoculum(scenario)
@@ -312,7 +319,7 @@ class Simulation:
     def resume(cls, out_dir: Path, *, nutrient_field=None, scaffold=None, threads: int | None = None) -> Simulation:
         """Continue the run whose files are in ``out_dir`` from its last checkpoint.
 
-        ``scaffold``: None builds it again from the scenario; False means the run had none.
+        ``scaffold``: None builds it again from the scenario.
         ``threads``: None keeps the run's recorded thread setting (a fixed count beyond this
         machine's cores becomes all of them); a count replaces it. The particles follow the
         same path on any thread count.
@@ -320,11 +327,6 @@ class Simulation:
         out_dir = Path(out_dir)
         checkpoint = read_checkpoint(out_dir / CHECKPOINT_NAME)
         scenario = scenario_from_json(checkpoint.scenario_json)
-        if scaffold is None:
-            from porofilm.sim.scaffold_build import scaffold_for
-
-            scaffold = scaffold_for(scenario)
-        scaffold = scaffold or None
         if threads is None and checkpoint.threads > 0:
             threads = min(checkpoint.threads, usable_threads())
         simulation = cls(scenario, out_dir=out_dir, nutrient_field=nutrient_field, scaffold=scaffold,
