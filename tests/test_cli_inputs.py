@@ -4,6 +4,7 @@ traceback and nothing written."""
 import subprocess
 import sys
 
+import cli_run
 import pytest
 
 from porofilm import cli
@@ -11,13 +12,7 @@ from porofilm import cli
 
 def run_cli(monkeypatch, capsys, *args):
     """(exit code, stderr) of ``porofilm ARGS`` run in this process."""
-    monkeypatch.setattr(sys, "argv", ["porofilm", *map(str, args)])
-    code = 0
-    try:
-        cli.main()
-    except SystemExit as stop:
-        code = stop.code if isinstance(stop.code, int) else 1
-    captured = capsys.readouterr()
+    code, captured = cli_run.run_cli(monkeypatch, capsys, *args)
     return code, captured.err
 
 
@@ -179,12 +174,13 @@ def help_text(monkeypatch, capsys, *verb):
 
 
 def test_help_shows_ranges_scenarios_and_the_cluster_table(monkeypatch, capsys):
-    from porofilm.geometry.families import D_BAR_RANGE
+    from porofilm.families import family, family_names
     from porofilm.scenario import named_scenarios
 
     simulate = help_text(monkeypatch, capsys, "simulate")
-    for family, (low, high) in D_BAR_RANGE.items():
-        assert f"{family} {low:g}..{high:g}" in simulate
+    for name in family_names():
+        low, high = family(name).d_bar_range
+        assert f"{name} {low:g}..{high:g}" in simulate
     for name in named_scenarios():
         assert name in simulate
     assert "1..15" in simulate

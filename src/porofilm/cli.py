@@ -10,6 +10,7 @@ from typing import Annotated, Optional
 import typer
 
 from porofilm.errors import ClusterStartError, InputError, SchedulerUnreachableError, SimulationError
+from porofilm.families import d_bar_help, family_names, n_unit_help
 
 app = typer.Typer(
     help="porofilm: design porous scaffolds that steer biofilm growth.",
@@ -24,11 +25,6 @@ def _named_scenarios() -> str:
 
     folder = resources.files("porofilm") / "scenarios"
     return ", ".join(sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml")))
-
-
-D_BAR_HELP = "the family's normalized size D: membrane 0.1..0.9, lattice 0.1..0.5, spheres 0.5..1.2"
-"""The ranges of ``geometry.families.D_BAR_RANGE`` (tested to agree), kept literal so that the
-CLI's help needs no numba import."""
 
 
 def _version(value: bool) -> None:
@@ -51,9 +47,9 @@ def root(
 @app.command()
 def simulate(
     scenario: Annotated[str, typer.Option(help=f"named scenario ({_named_scenarios()}) or a TOML file")] = "unconfined",
-    family: Annotated[Optional[str], typer.Option(help="membrane | lattice | spheres | unconfined")] = None,
-    n_unit: Annotated[Optional[int], typer.Option(help="unit cells per box side, 1..15 (with --family)")] = None,
-    d_bar: Annotated[Optional[float], typer.Option(help=D_BAR_HELP + " (with --family)")] = None,
+    family: Annotated[Optional[str], typer.Option(help=f"{' | '.join(family_names())} | unconfined")] = None,
+    n_unit: Annotated[Optional[int], typer.Option(help=n_unit_help() + " (with --family)")] = None,
+    d_bar: Annotated[Optional[float], typer.Option(help=d_bar_help() + " (with --family)")] = None,
     scaffold: Annotated[Optional[Path], typer.Option(help="custom scaffold: .npy / .tif voxel image or .stl")] = None,
     voxel_size: Annotated[Optional[float], typer.Option(help="voxel size (m) of --scaffold; sampling step for .stl")] = None,
     steps: Annotated[Optional[int], typer.Option(help="number of 10 s steps, >= 1")] = None,

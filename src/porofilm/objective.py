@@ -9,10 +9,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from porofilm.evaluation import EvaluationResult
+from porofilm.families import ScaffoldFamily, family, family_names, register_family
 from porofilm.run_directory import run_scenario, with_overrides
 from porofilm.scenario import Scenario, load_scenario
-
-FAMILY_NAMES = ("membrane", "lattice", "spheres")
 
 
 @dataclass(frozen=True)
@@ -24,19 +23,27 @@ class FamilyObjective:
     a family's own, e.g. ``quick-membrane_...``); a finished run there is read back and an interrupted
     one resumed, so re-evaluating a design never repeats work. value = N_bio, the number of
     particles whose centre lies in the objective region at the end.
+
+    It carries its family's registry entry, so that a worker process evaluating it knows a
+    family registered outside porofilm (unpickling the entry imports the module of its class).
     """
 
-    family: str
+    entry: ScaffoldFamily
     out_root: str
     base: Scenario
 
+    @property
+    def family(self) -> str:
+        return self.entry.name
+
     def run_dir(self, params: Mapping[str, float], seed: int) -> Path:
         name = f"{self.family}_n{int(params['n_unit']):02d}_d{float(params['d_bar']):.6f}_s{seed}"
-        if self.base.name not in (self.family, *FAMILY_NAMES):
+        if self.base.name not in (self.family, *family_names()):
             name = f"{self.base.name}-{name}"  # runs of different base scenarios never share a folder
         return Path(self.out_root) / name
 
     def __call__(self, params: Mapping[str, float], seed: int) -> EvaluationResult:
+        register_family(self.entry)
         scenario = with_overrides(
             self.base, seed=int(seed), family=self.family, n_unit=int(params["n_unit"]), d_bar=float(params["d_bar"])
         )
@@ -56,14 +63,13 @@ class FamilyObjective:
 
 
 def family_objective(
-    family: str, *, steps: int | None, out_root: Path, scenario: Scenario | str | None = None
+    name: str, *, steps: int | None, out_root: Path, scenario: Scenario | str | None = None
 ) -> FamilyObjective:
-    """The objective of one family on the paper's box (or on ``scenario``), ``steps`` long."""
-    from porofilm.validation import check_choice
-
-    check_choice("family", family, FAMILY_NAMES)
-    base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario or family)
+    """The objective of the registered family ``name`` on its default scenario (the paper's
+    box for the paper's families) or on ``scenario``, ``steps`` long."""
+    entry = family(name)
+    base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario or entry.default_scenario)
     if steps is not None:
         base = dataclasses.replace(base, steps=int(steps))
     Path(out_root).mkdir(parents=True, exist_ok=True)
-    return FamilyObjective(family=family, out_root=str(out_root), base=base)
+    return FamilyObjective(entry=entry, out_root=str(out_root), base=base)

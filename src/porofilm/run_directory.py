@@ -8,11 +8,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 from porofilm.errors import InputError
+from porofilm.families import family_names
 from porofilm.scenario import Scenario
 from porofilm.sim.simulation import CHECKPOINT_NAME, RunSummary, Simulation
-
-
-PAPER_SCENARIOS = ("unconfined", "membrane", "lattice", "spheres")
 
 
 def with_overrides(
@@ -31,7 +29,7 @@ def with_overrides(
     """The scenario with command-line choices applied (each validated like the TOML field)."""
     if family is None and (n_unit is not None or d_bar is not None):
         given = "--n-unit" if n_unit is not None else "--d-bar"
-        raise InputError("family", None, f"must be given with {given}: membrane, lattice or spheres")
+        raise InputError("family", None, f"must be given with {given}: one of {', '.join(family_names())}")
     if family is not None and scaffold_file is not None:
         raise InputError("family", family, "must not be given with --scaffold (a scaffold file replaces the family)")
     if family == "unconfined" and (n_unit is not None or d_bar is not None):
@@ -53,8 +51,8 @@ def with_overrides(
             if n_unit is None or d_bar is None:
                 raise InputError("n_unit", n_unit, f"--n-unit and --d-bar are required with --family {family}")
             changes["scaffold"] = dataclasses.replace(scenario.scaffold, family=family, n_unit=n_unit, d_bar=d_bar)
-            if scenario.name in PAPER_SCENARIOS:
-                changes["name"] = family  # the paper's box with this family's scaffold
+            if scenario.name in ("unconfined", *family_names()):
+                changes["name"] = family  # a family's own box with this family's scaffold
     if nutrient_mode is not None:
         changes["nutrients"] = dataclasses.replace(scenario.nutrients, mode=nutrient_mode)
     if inoculum_count is not None:

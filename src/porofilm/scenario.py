@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from porofilm.errors import InputError
+from porofilm.families import family, family_names, is_family
 from porofilm.nutrients import NutrientParams
 from porofilm.params import MonodParams
 from porofilm.tomlconfig import build, read_toml
@@ -27,7 +28,6 @@ from porofilm.validation import (
     check_range,
 )
 
-SCAFFOLD_FAMILIES = ("none", "membrane", "lattice", "spheres", "file")
 RANDOM_CLOSE_PACKING = 0.64
 """Largest volume fraction that randomly placed cells of the inoculum may fill."""
 
@@ -196,7 +196,8 @@ SCAFFOLD_CONTACT_LAWS = ("nufeb", "nufeb-layers", "wall")
 
 @dataclass(frozen=True)
 class ScaffoldSpec:
-    """The porous material: none, one of the paper's families (SPEC 8), or a file.
+    """The porous material: none, a registered family (:mod:`porofilm.families`; the paper's
+    membrane, lattice and spheres, SPEC 8) with its design ``n_unit``, ``d_bar``, or a file.
 
     ``file`` is a voxel image (.npy of booleans, True = solid, or a .tif/.tiff stack) with
     ``voxel_size_m``, or a closed .stl mesh sampled at ``voxel_size_m``.
@@ -225,7 +226,12 @@ class ScaffoldSpec:
     outer_layer_depth_fraction: float = 0.5
 
     def __post_init__(self) -> None:
-        check_choice("scaffold.family", self.family, SCAFFOLD_FAMILIES)
+        check_choice("scaffold.family", self.family, ("none", *family_names(), "file"))
+        if is_family(self.family):
+            try:
+                family(self.family).check_design(self.n_unit, self.d_bar)
+            except InputError as error:
+                raise InputError(f"scaffold.{error.field}", error.value, error.allowed) from None
         if self.family == "file" and not self.file:
             raise InputError("scaffold.file", self.file, "must name a voxel image or STL file when family = 'file'")
         check_positive("scaffold.voxel_size_m", self.voxel_size_m, "m")

@@ -2,15 +2,14 @@ import numpy as np
 import pytest
 
 from porofilm.analysis.design_space import (
-    DEFAULT_TARGETS,
     TargetRegion,
-    check_design,
     default_target,
     family_bounds,
     parse_target,
 )
 from porofilm.analysis.statistics import target_efficiency
 from porofilm.errors import InputError
+from porofilm.families import family
 
 
 def test_uniform_expectation_reproduces_both_published_values():
@@ -66,17 +65,18 @@ def test_parse_target_and_errors():
 
 
 def test_membrane_default_target_contains_the_published_optimum():
-    region = DEFAULT_TARGETS["membrane"]
+    region = default_target("membrane")
     assert region.contains(np.array([10, 11]), np.array([0.1, 0.1])).all()
     share = region.area_share(family_bounds("membrane"))
     assert 0 < share < 0.2
 
 
 def test_check_design_rejects_out_of_range():
-    check_design("lattice", 15, 0.5)
+    lattice = family("lattice")
+    assert lattice.check_design(15, 0.5) == (15, 0.5)
     with pytest.raises(InputError, match=r"d_bar = 0.6 .*\[0.1, 0.5\]"):
-        check_design("lattice", 3, 0.6)
+        lattice.check_design(3, 0.6)
     with pytest.raises(InputError, match="n_unit"):
-        check_design("lattice", 2.5, 0.3)
+        lattice.check_design(2.5, 0.3)
     with pytest.raises(InputError, match="family"):
         family_bounds("foam")

@@ -11,7 +11,7 @@ import pytest
 from analysis_fixtures import add_study_with_runs, add_test_function_study, write_unconfined_run
 
 from porofilm import __version__
-from porofilm.analysis.design_space import DEFAULT_TARGETS, PAPER_BOX_M, family_bounds, target_on_box
+from porofilm.analysis.design_space import PAPER_BOX_M, default_target, family_bounds, target_on_box
 from porofilm.analysis.findings import findings_sentences, format_number, run_sentences
 from porofilm.analysis.report import build_report
 from porofilm.analysis.run_results import read_run
@@ -109,7 +109,7 @@ def test_sentences_are_written_from_the_numbers(quick_report):
 
 def test_the_target_region_follows_the_studys_box(quick_report):
     entry = quick_report["stats"]["studies"]["membrane-logei"]["target_region"]
-    base = DEFAULT_TARGETS["membrane"]
+    base = default_target("membrane")
     scale = 20e-6 / PAPER_BOX_M[0]
     assert entry["n_unit"] == [math.ceil(base.n_lo * scale), math.floor(base.n_hi * scale)]
     assert entry["d_bar"] == [base.d_lo, base.d_hi]
@@ -120,8 +120,8 @@ def test_the_target_region_follows_the_studys_box(quick_report):
 
 
 def test_target_on_other_boxes():
-    assert target_on_box("spheres", PAPER_BOX_M).region == DEFAULT_TARGETS["spheres"]
-    assert target_on_box("spheres", None).region == DEFAULT_TARGETS["spheres"]
+    assert target_on_box("spheres", PAPER_BOX_M).region == default_target("spheres")
+    assert target_on_box("spheres", None).region == default_target("spheres")
     taller = target_on_box("lattice", (50e-6, 50e-6, 80e-6))
     assert taller.region is None and "80 um high" in taller.basis
     narrow = target_on_box("membrane", (5e-6, 5e-6, 50e-6), family_bounds("membrane"))

@@ -18,7 +18,6 @@ _HOMES = {
     "scenario_facts": "describe",
     "study_labels": "describe",
     "study_scenario": "describe",
-    "DEFAULT_TARGETS": "design_space",
     "PAPER_BOX_M": "design_space",
     "TargetChoice": "design_space",
     "target_on_box": "design_space",

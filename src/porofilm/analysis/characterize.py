@@ -15,14 +15,15 @@ import time
 import traceback
 from collections.abc import Mapping, Sequence
 
-from porofilm.analysis.design_space import DESIGN_VARIABLES, check_design, family_bounds
+from porofilm.analysis.design_space import family_bounds
 from porofilm.errors import InputError
 from porofilm.storage import opening
 from porofilm.evaluation import Objective, as_evaluation_result
+from porofilm.families import DESIGN_VARIABLES, family
 from porofilm.validation import check_choice, check_int_range
 
 
-def characterization_designs(family: str, fixed: Mapping[str, float],
+def characterization_designs(name: str, fixed: Mapping[str, float],
                              sweep: tuple[str, Sequence[float]]) -> list[dict]:
     """The designs of a sweep, validated: one dict {n_unit, d_bar} per sweep value."""
     sweep_name, values = sweep
@@ -35,8 +36,8 @@ def characterization_designs(family: str, fixed: Mapping[str, float],
     designs = []
     for value in values:
         design = {**fixed, sweep_name: value}
-        check_design(family, design["n_unit"], design["d_bar"])
-        designs.append({"n_unit": int(design["n_unit"]), "d_bar": float(design["d_bar"])})
+        n_unit, d_bar = family(name).check_design(design["n_unit"], design["d_bar"])
+        designs.append({"n_unit": n_unit, "d_bar": d_bar})
     return designs
 
 

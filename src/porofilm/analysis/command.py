@@ -8,8 +8,9 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from porofilm.analysis.design_space import DESIGN_VARIABLES, FAMILIES, parse_target
+from porofilm.analysis.design_space import parse_target
 from porofilm.errors import InputError
+from porofilm.families import DESIGN_VARIABLES, family_names, is_family
 from porofilm.validation import check_choice
 
 
@@ -67,7 +68,7 @@ def report_command(
         "--study-name", help="Study to report (repeatable); default: every study in the storage.")] = None,
     trace: Annotated[list[Path] | None, typer.Option(
         help="Imported trace CSV (objective, n_unit, d_bar per row, in order); repeatable.")] = None,
-    family: Annotated[str | None, typer.Option(help="Family of the traces: membrane, lattice, spheres.")] = None,
+    family: Annotated[str | None, typer.Option(help=f"Family of the traces: {', '.join(family_names())}.")] = None,
     acquisition: Annotated[str, typer.Option(help="Acquisition label of the traces.")] = "unknown",
     target: Annotated[str | None, typer.Option(
         help="Target region, e.g. n_unit=1:10,d_bar=0.9:1.2 (default: the family's).")] = None,
@@ -98,7 +99,7 @@ def report_command(
     traces = []
     if trace:
         if family is None:
-            raise InputError("family", None, f"must be given with --trace: one of {', '.join(FAMILIES)}")
+            raise InputError("family", None, f"must be given with --trace: one of {', '.join(family_names())}")
         traces += [load_trace_csv(path, family, acquisition=acquisition) for path in trace]
     if study_name and storage is None:
         raise InputError("storage", None, "must be given with --study-name")
@@ -111,7 +112,7 @@ def report_command(
         traces += [s for s in studies if s.family != "unconfined"]
         characterizations = []
         if storage is not None:
-            for fam in sorted({t.family for t in traces if t.family in FAMILIES}):
+            for fam in sorted({t.family for t in traces if is_family(t.family)}):
                 characterizations += find_characterization_studies(storage, fam)
     region = parse_target(target) if target else None
     reference_runs = [read_run(path) for path in reference_run or []]
@@ -127,7 +128,7 @@ def report_command(
 
 
 def characterize_command(
-    family: Annotated[str, typer.Option(help="Scaffold family: membrane, lattice, spheres.")],
+    family: Annotated[str, typer.Option(help=f"Scaffold family: {', '.join(family_names())}.")],
     sweep: Annotated[str, typer.Option(
         help="Swept variable: n_unit=1:15, d_bar=0.1:0.9:9 or d_bar=0.1,0.3,0.5.")],
     storage: Annotated[str, typer.Option(help="Optuna storage URL, e.g. sqlite:///study.db.")],
@@ -151,7 +152,7 @@ def characterize_command(
 
     from porofilm.validation import check_output_dir
 
-    check_choice("family", family, FAMILIES)
+    check_choice("family", family, family_names())
     check_storage_url(storage)
     out_root = check_output_dir("out_root", out_root)
     fixed = parse_fixed(list(fix or []))

@@ -1,8 +1,8 @@
 """The design space of each scaffold family and target design regions inside it.
 
 Design variables (Zhai & Yeo 2023; SPEC section 8): ``n_unit``, the integer number of unit
-cells per box side in [1, 15], and ``d_bar``, the dimensionless pore or solid size whose
-range depends on the family. A *target region* is a rectangle of designs in which the paper
+cells per box side, and ``d_bar``, the dimensionless pore or solid size; their ranges and the
+target regions are the families' entries in :mod:`porofilm.families`. A *target region* is a rectangle of designs in which the paper
 expects good designs; the share of late samples inside it measures how well a study focused.
 
 Uniform expectation rule
@@ -28,16 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from porofilm.errors import InputError
-from porofilm.validation import check_choice, check_range
-
-FAMILIES: tuple[str, ...] = ("membrane", "lattice", "spheres")
-N_UNIT_BOUNDS: tuple[int, int] = (1, 15)
-D_BAR_BOUNDS: dict[str, tuple[float, float]] = {
-    "membrane": (0.1, 0.9),
-    "lattice": (0.1, 0.5),
-    "spheres": (0.5, 1.2),
-}
-DESIGN_VARIABLES: tuple[str, ...] = ("n_unit", "d_bar")
+from porofilm.families import DESIGN_VARIABLES, family
+from porofilm.validation import check_choice
 
 
 @dataclass(frozen=True)
@@ -65,11 +57,11 @@ class DesignBounds:
         return self.d_max - self.d_min
 
 
-def family_bounds(family: str) -> DesignBounds:
-    """Design bounds of a scaffold family (SPEC section 8)."""
-    check_choice("family", family, FAMILIES)
-    d_min, d_max = D_BAR_BOUNDS[family]
-    return DesignBounds(float(N_UNIT_BOUNDS[0]), float(N_UNIT_BOUNDS[1]), d_min, d_max)
+def family_bounds(name: str) -> DesignBounds:
+    """Design bounds of a registered scaffold family (SPEC section 8)."""
+    entry = family(name)
+    (n_min, n_max), (d_min, d_max) = entry.n_unit_range, entry.d_bar_range
+    return DesignBounds(float(n_min), float(n_max), d_min, d_max)
 
 
 @dataclass(frozen=True)
@@ -108,16 +100,6 @@ class TargetRegion:
         return {"n_unit": [self.n_lo, self.n_hi], "d_bar": [self.d_lo, self.d_hi]}
 
 
-# SPEC section 9 for lattice and spheres. For the membrane the paper reports its optimum at
-# N 10-11 with the narrowest pores (D = 0.1) but names no target region; this one spans
-# N 8-13 around that optimum and the narrowest quarter of the D range, [0.1, 0.3].
-DEFAULT_TARGETS: dict[str, TargetRegion] = {
-    "membrane": TargetRegion(8, 13, 0.1, 0.3),
-    "lattice": TargetRegion(1, 10, 0.3, 0.5),
-    "spheres": TargetRegion(1, 10, 0.9, 1.2),
-}
-
-
 # The paper's box (SPEC section 8): the default scenario of every family.
 PAPER_BOX_M: tuple[float, float, float] = (50e-6, 50e-6, 50e-6)
 
@@ -138,9 +120,12 @@ def target_on_box(family: str, box_m: tuple[float, float, float] | None,
     On the paper's box (or with the box unknown) it is the default region itself. On a box
     of the paper's height with another side L_x it keeps the unit-cell pitch a = L_x / N_unit
     and the size ratio D: N_unit scales by L_x / 50 um and the integers inside the scaled
-    range form the region. It is None where that leaves fewer than two N_unit values, or
-    where the height differs (the paper's region has no counterpart there)."""
+    range form the region. It is None where that leaves fewer than two N_unit values, where
+    the height differs (the paper's region has no counterpart there), or where the family
+    names no target region."""
     base = default_target(family)
+    if base is None:
+        return TargetChoice(None, f"the {family} family names no target region")
     bounds = bounds or family_bounds(family)
     if box_m is None:
         return TargetChoice(base, "the paper's target region (the study's box is not recorded; "
@@ -163,10 +148,11 @@ def target_on_box(family: str, box_m: tuple[float, float, float] | None,
     return TargetChoice(TargetRegion(n_lo, n_hi, base.d_lo, base.d_hi), where)
 
 
-def default_target(family: str) -> TargetRegion:
-    """The default target region of a family (SPEC section 9; membrane: see DEFAULT_TARGETS)."""
-    check_choice("family", family, FAMILIES)
-    return DEFAULT_TARGETS[family]
+def default_target(name: str) -> TargetRegion | None:
+    """The target region of a registered family on the paper's box (SPEC section 9; the
+    membrane's: see its entry in :mod:`porofilm.families`), or None where it names none."""
+    target = family(name).target
+    return None if target is None else TargetRegion(*target)
 
 
 def parse_target(text: str) -> TargetRegion:
@@ -188,13 +174,3 @@ def parse_target(text: str) -> TargetRegion:
     if missing:
         raise InputError("target", text, f"must give both n_unit and d_bar (missing {', '.join(missing)})")
     return TargetRegion(*spans["n_unit"], *spans["d_bar"])
-
-
-def check_design(family: str, n_unit: int, d_bar: float) -> None:
-    """Raise InputError unless (n_unit, d_bar) is an admissible design of ``family``."""
-    bounds = family_bounds(family)
-    if isinstance(n_unit, bool) or float(n_unit) != int(n_unit) or not (
-        bounds.n_min <= n_unit <= bounds.n_max
-    ):
-        raise InputError("n_unit", n_unit, f"must be an integer in [{bounds.n_min:g}, {bounds.n_max:g}]")
-    check_range("d_bar", d_bar, bounds.d_min, bounds.d_max)

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from porofilm.analysis.design_space import FAMILIES, DesignBounds, family_bounds
+from porofilm.analysis.design_space import DesignBounds, family_bounds
+from porofilm.families import family_names, is_family
 from porofilm.errors import InputError
 from porofilm.validation import check_choice
 
@@ -87,7 +88,7 @@ class StudyTrace:
     @property
     def is_family_study(self) -> bool:
         """True for a scaffold family's study, whose objective is N_bio (particles)."""
-        return self.objective_kind == "family" and self.family in FAMILIES
+        return self.objective_kind == "family" and is_family(self.family)
 
     @property
     def maximize(self) -> bool:
@@ -118,7 +119,7 @@ def load_trace_csv(path: Path | str, family: str, *, name: str | None = None,
     """Read a trace CSV with columns objective (or n_bio), n_unit (or n_unit_raw), d_bar,
     one row per evaluation in order. A continuous n_unit is floored, as the seed code did."""
     path = Path(path)
-    check_choice("family", family, FAMILIES)
+    check_choice("family", family, family_names())
     if not path.is_file():
         raise InputError("trace", str(path), "must be an existing CSV file")
     try:
@@ -176,7 +177,7 @@ def _parameter_bounds(study) -> dict:
 
 
 def _bounds_from_distributions(study, family: str) -> DesignBounds | None:
-    if family in FAMILIES:
+    if is_family(family):
         return family_bounds(family)
     for trial in study.get_trials(deepcopy=False):
         dists = trial.distributions
@@ -196,7 +197,7 @@ def load_study(storage: str, study_name: str) -> StudyTrace:
         raise InputError("study_name", study_name, f"must name a study in {storage}") from None
     attrs = dict(study.user_attrs)
     family = str(attrs.get("family") or "unknown")
-    objective_kind = str(attrs.get("objective_kind") or ("family" if family in FAMILIES else "custom"))
+    objective_kind = str(attrs.get("objective_kind") or ("family" if is_family(family) else "custom"))
     parameter_bounds = _parameter_bounds(study)
     named = [p for p in str(attrs.get("parameters") or "").split(",") if p]
     parameters = tuple(named or parameter_bounds)

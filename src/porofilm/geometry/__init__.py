@@ -3,18 +3,9 @@
 from porofilm.geometry.base import NO_SCAFFOLD, Scaffold, ScaffoldKernelSpec, ScaffoldMetrics
 from porofilm.geometry.custom import GridScaffold, MeshScaffold, VoxelScaffold
 from porofilm.geometry.export import export_stl, export_vtk
-from porofilm.geometry.families import (
-    D_BAR_RANGE,
-    FAMILIES,
-    Lattice,
-    Membrane,
-    Spherepacking,
-    make_scaffold,
-)
+from porofilm.geometry.families import Lattice, Membrane, Spherepacking, make_scaffold
 
 __all__ = [
-    "D_BAR_RANGE",
-    "FAMILIES",
     "GridScaffold",
     "MeshScaffold",
     "VoxelScaffold",

@@ -1,4 +1,5 @@
-"""The three scaffold families of the design study, built from (N_unit, D).
+"""The three scaffold families of the design study, built from (N_unit, D); their ranges,
+kernel codes and default scenarios are their entries in :mod:`porofilm.families`.
 
 All three share the unit-cell side a = L_x / N_unit (cubic cells tiling x and y from 0),
 the material region z0 <= z <= z1 and its mid-plane z_mid = (z0 + z1) / 2, where a layer of
@@ -19,16 +20,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import integrate
 
-from porofilm.geometry import kernels
+from porofilm.errors import InputError
+from porofilm.families import family
 from porofilm.geometry.base import Scaffold, ScaffoldKernelSpec, ScaffoldMetrics, validate_box
-from porofilm.validation import check_choice, check_int_range, check_range
 
 DEFAULT_BOX_M = (50e-6, 50e-6, 50e-6)
 DEFAULT_MATERIAL_Z_M = (12.5e-6, 37.5e-6)
-N_UNIT_RANGE = (1, 15)
-
-FAMILIES = ("membrane", "lattice", "spheres")
-D_BAR_RANGE = {"membrane": (0.1, 0.9), "lattice": (0.1, 0.5), "spheres": (0.5, 1.2)}
 
 
 @dataclass(frozen=True)
@@ -42,19 +39,16 @@ class _Family(Scaffold):
     family = ""
 
     def __post_init__(self):
-        n_unit = check_int_range("n_unit", self.n_unit, *N_UNIT_RANGE)
-        low, high = D_BAR_RANGE[self.family]
-        d_bar = check_range("d_bar", self.d_bar, low, high)
+        entry = family(self.family)
+        n_unit, d_bar = entry.check_design(self.n_unit, self.d_bar)
         box, material = validate_box(self.box_m, self.material_z_m)
         if not math.isclose(box[0], box[1], rel_tol=1e-12):
-            from porofilm.errors import InputError
-
             raise InputError("box_m", self.box_m, "must be square in x and y (cubic unit cells)")
         object.__setattr__(self, "n_unit", n_unit)
         object.__setattr__(self, "d_bar", d_bar)
         object.__setattr__(self, "box_m", box)
         object.__setattr__(self, "material_z_m", material)
-        object.__setattr__(self, "_spec", ScaffoldKernelSpec.analytic(self._code(), self._params()))
+        object.__setattr__(self, "_spec", ScaffoldKernelSpec.analytic(entry.kernel_code, self._params()))
 
     # geometry shared by the families
     @property
@@ -128,7 +122,7 @@ class Membrane(_Family):
 
     Solid = {z0 <= z <= z1} minus the cylinders (x - x_c)^2 + (y - y_c)^2 < R^2 with axes
     along z through the cell centres x_c = (i + 1/2) a, y_c = (j + 1/2) a, R = R_vac = D a / 2,
-    D in [0.1, 0.9]. With rho the distance to the own cell's axis:
+    D in the family's range (:mod:`porofilm.families`). With rho the distance to the own cell's axis:
 
     - solid: s = -min(rho - R, z - z0, z1 - z);
     - fluid: s = sqrt(max(R - rho, 0)^2 + dist(z, [z0, z1])^2).
@@ -139,9 +133,6 @@ class Membrane(_Family):
     @property
     def hole_radius_m(self) -> float:
         return 0.5 * self.d_bar * self.a_m
-
-    def _code(self) -> int:
-        return kernels.CODE_MEMBRANE
 
     def _params(self):
         z0, z1 = self.material_z_m
@@ -166,7 +157,7 @@ class Lattice(_Family):
 
     With offsets (u, v, w) of a point from its unit-cell centre (cells repeat in z with
     period a around z_mid), the channels are |v|, |w| < l (along x), |u|, |w| < l (along y)
-    and |u|, |v| < l (along z), l = l_vac = D a / 2, D in [0.1, 0.5]; struts of width
+    and |u|, |v| < l (along z), l = l_vac = D a / 2, D in the family's range below 1; struts of width
     2 (a/2 - l) remain along the cell edges. Solid = {at least two of |u|, |v|, |w| >= l}
     clipped to z0 <= z <= z1.
 
@@ -183,9 +174,6 @@ class Lattice(_Family):
     @property
     def channel_half_width_m(self) -> float:
         return 0.5 * self.d_bar * self.a_m
-
-    def _code(self) -> int:
-        return kernels.CODE_LATTICE
 
     def _strut_heights(self) -> tuple[float, float, bool]:
         """Lowest and highest z of Z (zero-length pieces dropped), and whether Z is non-empty."""
@@ -256,7 +244,7 @@ class Lattice(_Family):
 class Spherepacking(_Family):
     """Non-convex porous media: one solid ball per unit cell at its centre, clipped.
 
-    Balls of radius R = R_vol = D a / 2, D in [0.5, 1.2], centred at ((i+1/2) a, (j+1/2) a,
+    Balls of radius R = R_vol = D a / 2, D below sqrt(2) (the family's range), centred at ((i+1/2) a, (j+1/2) a,
     z_mid + k a); for D > 1 face neighbours overlap (never three at once, since
     R < a / sqrt(2)). Solid = (union of balls) intersected with z0 <= z <= z1 (a ball cut by
     the region boundary is cut flat).
@@ -273,9 +261,6 @@ class Spherepacking(_Family):
     @property
     def sphere_radius_m(self) -> float:
         return 0.5 * self.d_bar * self.a_m
-
-    def _code(self) -> int:
-        return kernels.CODE_SPHERES
 
     def _layer_range(self) -> tuple[int, int]:
         a = self.a_m
@@ -351,21 +336,18 @@ class Spherepacking(_Family):
         return self._metrics_from(cells * volume, cells * area, throat)
 
 
-_CLASSES = {"membrane": Membrane, "lattice": Lattice, "spheres": Spherepacking}
-
-
 def make_scaffold(
-    family: str,
+    name: str,
     n_unit: int,
     d_bar: float,
     *,
     box_m=DEFAULT_BOX_M,
     material_z_m=DEFAULT_MATERIAL_Z_M,
 ) -> Scaffold:
-    """Build one of the design study's scaffolds ("membrane", "lattice", "spheres").
+    """The scaffold of a registered family (:mod:`porofilm.families`: "membrane", "lattice",
+    "spheres", ...) for the design (n_unit, d_bar).
 
-    n_unit: unit cells per box side, integer in [1, 15]; d_bar: the family's D;
+    n_unit: unit cells per box side, an integer in the family's range; d_bar: the family's D;
     box_m: (L_x, L_y, L_z) in m, square in x, y; material_z_m: (z0, z1) in m.
     """
-    check_choice("family", family, FAMILIES)
-    return _CLASSES[family](n_unit, d_bar, box_m=tuple(box_m), material_z_m=tuple(material_z_m))
+    return family(name).build(n_unit, d_bar, box_m=box_m, material_z_m=material_z_m)

@@ -7,7 +7,10 @@ the nearest fluid point). The gradient is ``(p - q) / s`` where ``q`` is the nea
 of the other phase, so it has unit length and points from solid into fluid. On a medial
 set (a ridge where two nearest points tie) one of the one-sided gradients is returned.
 
-Kernel codes and the layout of ``params`` (all lengths in m):
+Kernel codes (numbered in :mod:`porofilm.families`) and the layout of ``params`` (all
+lengths in m); every analytic layout starts with the side ``a`` and the material slab
+``[z0, z1]`` at ``params[2:4]``, which the scaffold contact kernels read as a bound on the
+distance to the solid:
 
 =====  ==========  =========================================================================
 code   family      params
@@ -39,11 +42,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-CODE_NONE = 0
-CODE_MEMBRANE = 1
-CODE_LATTICE = 2
-CODE_SPHERES = 3
-CODE_GRID = 4
+from porofilm.families import CODE_GRID, CODE_LATTICE, CODE_MEMBRANE, CODE_NONE, CODE_SPHERES  # noqa: F401
 
 FAR_FLUID_M = 1.0e30
 """Signed distance reported where there is no scaffold (code 0, or outside a grid)."""
@@ -490,15 +489,9 @@ def sdf_and_gradient(code, params, grid, grid_origin, grid_spacing, x, y, z):
     ``grid_origin`` (float64, (3,)) and ``grid_spacing`` (m) are read by code 4 only.
     Returns ``(s, gx, gy, gz)``.
     """
-    if code == CODE_MEMBRANE:
-        return membrane_sdf(params, x, y, z)
-    if code == CODE_LATTICE:
-        return lattice_sdf(params, x, y, z)
-    if code == CODE_SPHERES:
-        return spheres_sdf(params, x, y, z)
     if code == CODE_GRID:
         return grid_sdf(params, grid, grid_origin, grid_spacing, x, y, z)
-    return FAR_FLUID_M, 0.0, 0.0, 0.0
+    return analytic_sdf_and_gradient(code, params, x, y, z)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

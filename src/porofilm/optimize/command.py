@@ -10,9 +10,9 @@ from typing import Annotated
 import typer
 
 from porofilm.errors import ClusterStartError, InputError
+from porofilm.families import family_names
 from porofilm.validation import check_choice, check_int_range, check_range
 
-FAMILIES = ("membrane", "lattice", "spheres")
 CLUSTERS = ("slurm", "pbs")
 
 
@@ -68,7 +68,7 @@ def _wait_for_a_worker(client, cluster, timeout_s: float) -> None:
 
 
 def optimize_command(
-    family: Annotated[str | None, typer.Option(help="Scaffold family: membrane, lattice or spheres.")] = None,
+    family: Annotated[str | None, typer.Option(help=f"Scaffold family: {', '.join(family_names())}.")] = None,
     objective: Annotated[
         str | None, typer.Option(help="Built-in benchmark objective instead of a family: branin, hartmann6, branin-mi, hartmann6-noisy.")
     ] = None,
@@ -123,7 +123,7 @@ def optimize_command(
     if dask_scheduler is not None:
         check_scheduler_address(dask_scheduler)
     if family is not None:
-        check_choice("family", family, FAMILIES)
+        check_choice("family", family, family_names())
     else:
         check_choice("objective", objective, BENCHMARK_OBJECTIVES)
     with removed_if_failed_and_empty(out, out / "runs"):

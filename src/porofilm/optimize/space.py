@@ -15,14 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from porofilm.errors import InputError
-from porofilm.validation import check_choice
-
-FAMILY_D_BAR_RANGES: dict[str, tuple[float, float]] = {
-    "membrane": (0.1, 0.9),
-    "lattice": (0.1, 0.5),
-    "spheres": (0.5, 1.2),
-}
-N_UNIT_RANGE = (1, 15)
+from porofilm.families import family
 
 
 def _check_name(field: str, name: str) -> str:
@@ -173,8 +166,8 @@ class DesignSpace:
         return {p.name: p.from_uniform(x) for p, x in zip(self.params, u, strict=True)}
 
 
-def family_space(family: str) -> DesignSpace:
-    """The design space of a scaffold family (SPEC section 8): n_unit in 1..15, d_bar in its range."""
-    check_choice("family", family, tuple(FAMILY_D_BAR_RANGES))
-    low, high = FAMILY_D_BAR_RANGES[family]
-    return DesignSpace((IntParam("n_unit", *N_UNIT_RANGE), FloatParam("d_bar", low, high)))
+def family_space(name: str) -> DesignSpace:
+    """The design space of a registered scaffold family (:mod:`porofilm.families`; SPEC
+    section 8): n_unit an integer and d_bar a number, each in the family's range."""
+    entry = family(name)
+    return DesignSpace((IntParam("n_unit", *entry.n_unit_range), FloatParam("d_bar", *entry.d_bar_range)))

@@ -5,26 +5,26 @@ from __future__ import annotations
 from pathlib import Path
 
 from porofilm.errors import InputError
+from porofilm.families import family, is_family
 from porofilm.scenario import Scenario
 
 
 def scaffold_for(scenario: Scenario):
     """The scenario's scaffold (None for family "none").
 
-    Families use the box and the material region of the scenario; a file is a boolean .npy
-    voxel image (True = solid), a .tif/.tiff stack (non-zero = solid) or a closed .stl mesh (m).
+    A registered family (:mod:`porofilm.families`) is built in the scenario's box and
+    material region; a file is a boolean .npy voxel image (True = solid), a .tif/.tiff stack
+    (non-zero = solid) or a closed .stl mesh (m).
     """
     spec = scenario.scaffold
     if spec.family == "none":
         return None
-    from porofilm.geometry import make_scaffold
+    if is_family(spec.family):
+        return family(spec.family).build(
+            spec.n_unit, spec.d_bar, box_m=scenario.box.lengths, material_z_m=scenario.regions.material_z_m
+        )
     from porofilm.geometry.custom import MeshScaffold, VoxelScaffold
 
-    if spec.family in ("membrane", "lattice", "spheres"):
-        return make_scaffold(
-            spec.family, spec.n_unit, spec.d_bar, box_m=scenario.box.lengths,
-            material_z_m=scenario.regions.material_z_m,
-        )
     path = Path(spec.file)
     if not path.exists():
         raise InputError("scaffold.file", spec.file, "must be an existing .npy, .tif/.tiff or .stl file")

@@ -24,6 +24,7 @@ import numpy as np
 
 from porofilm.cpu import KernelThreads, usable_threads
 from porofilm.errors import SimulationError
+from porofilm.families import is_family
 from porofilm.observe.table import CsvTable
 from porofilm.observe.vtk_points import write_vtp
 from porofilm.scenario import Scenario, scenario_from_json
@@ -31,8 +32,8 @@ from porofilm.sim.biology import Biology
 from porofilm.sim.checkpoint import Checkpoint, read_checkpoint, scenario_to_json, write_checkpoint
 from porofilm.sim.kernels import integrate
 from porofilm.sim.mechanics import Mechanics
-from porofilm.sim.scaffold_build import scaffold_for
 from porofilm.sim.observables import PROFILE_COLUMNS, TIMESERIES_COLUMNS, population_row, profile_rows
+from porofilm.sim.scaffold_build import scaffold_for
 from porofilm.sim.state import ParticleState
 from porofilm.validation import check_int_range
 
@@ -308,7 +309,7 @@ class Simulation:
         extra = {"scenario": self.scenario.name, "timings_s": dict(self.timings)}
         scaffold = self.scenario.scaffold
         extra.update(family=scaffold.family if scaffold.family != "none" else "unconfined")
-        if scaffold.family in ("membrane", "lattice", "spheres"):
+        if is_family(scaffold.family):
             extra.update(n_unit=scaffold.n_unit, d_bar=scaffold.d_bar)
         if self.scaffold is not None and hasattr(self.scaffold, "describe"):
             extra["scaffold"] = self.scaffold.describe()
