@@ -199,7 +199,7 @@ def sandbox(tmp_path, monkeypatch):
     monkeypatch.setattr(porofilm.analysis.report, "build_report", _accept)
     monkeypatch.setattr(porofilm.reproduce, "demo", _accept)
     monkeypatch.setattr(porofilm.reproduce, "reproduce", _accept)
-    monkeypatch.setattr("porofilm.optimize.command.jobqueue_cluster", _accept)
+    monkeypatch.setattr("porofilm.commands.optimize.jobqueue_cluster", _accept)
     return tmp_path
 
 

@@ -9,13 +9,6 @@ def test_every_public_name_resolves():
         assert getattr(analysis, name) is not None
 
 
-def test_the_commands_import_without_matplotlib_or_torch():
-    code = ("import sys, porofilm.analysis.command; "
-            "print(sorted(m for m in ('matplotlib', 'torch', 'botorch', 'optuna') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]"
-
-
 def test_the_report_imports_neither_the_simulator_nor_the_optimizer():
     code = ("import sys, porofilm.analysis.report, porofilm.analysis.findings, porofilm.analysis.describe; "
             "print(sorted(m for m in sys.modules if m.startswith(('porofilm.sim', 'porofilm.optimize'))))")

@@ -10,7 +10,8 @@ from analysis_fixtures import add_family_study, smooth_objective, write_run
 from typer.testing import CliRunner
 
 from porofilm.analysis.characterize import characterize
-from porofilm.analysis.command import characterize_command, parse_sweep, report_command
+from porofilm.commands.characterize import characterize_command, parse_sweep
+from porofilm.commands.report import report_command
 from porofilm.analysis.design_space import default_target, family_bounds
 from porofilm.analysis.findings import format_number
 from porofilm.errors import InputError

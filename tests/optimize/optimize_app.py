@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from porofilm.optimize.command import optimize_command
+from porofilm.commands.optimize import optimize_command
 
 
 def optimize_app() -> typer.Typer:

@@ -19,7 +19,7 @@ from optimize_app import optimize_app
 from typer.testing import CliRunner
 
 from porofilm.errors import ClusterStartError, InputError
-from porofilm.optimize.command import jobqueue_cluster
+from porofilm.commands.optimize import jobqueue_cluster
 from porofilm.optimize.benchmark_problems import BenchmarkObjective
 
 pytest.importorskip("dask_jobqueue")

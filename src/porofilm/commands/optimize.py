@@ -1,4 +1,5 @@
-"""``porofilm optimize``: run or resume a design study from the command line."""
+"""``porofilm optimize``: run or resume a design study from the command line; the batch
+cluster it may start from a TOML file of job options."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from typing import Annotated
 
 import typer
 
+from porofilm.commands.options import check_threads
 from porofilm.errors import ClusterStartError, InputError
 from porofilm.families import family_names
 from porofilm.validation import check_choice, check_int_range, check_range
@@ -115,9 +117,7 @@ def optimize_command(
             raise InputError("cluster", cluster, "give either --cluster or --dask-scheduler, not both")
     out = check_output_dir("out", out)
     if threads is not None:
-        from porofilm.cpu import usable_threads
-
-        check_int_range("threads", threads, 1, usable_threads())
+        check_threads(threads)
     if storage is not None:
         check_storage_url(storage)
     if dask_scheduler is not None:
