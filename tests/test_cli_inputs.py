@@ -4,6 +4,7 @@ traceback and nothing written."""
 import subprocess
 import sys
 
+import cli_run
 import pytest
 
 from porofilm import cli
@@ -11,13 +12,7 @@ from porofilm import cli
 
 def run_cli(monkeypatch, capsys, *args):
     """(exit code, stderr) of ``porofilm ARGS`` run in this process."""
-    monkeypatch.setattr(sys, "argv", ["porofilm", *map(str, args)])
-    code = 0
-    try:
-        cli.main()
-    except SystemExit as stop:
-        code = stop.code if isinstance(stop.code, int) else 1
-    captured = capsys.readouterr()
+    code, captured = cli_run.run_cli(monkeypatch, capsys, *args)
     return code, captured.err
 
 
@@ -110,7 +105,7 @@ def test_resume_from_a_damaged_checkpoint_is_refused_and_leaves_the_files(monkey
 
 
 def test_a_checkpoint_cut_short_is_damaged(monkeypatch, capsys, tmp_path):
-    from porofilm.runs import prepare, with_overrides
+    from porofilm.run_directory import prepare, with_overrides
     from porofilm.scenario import load_scenario
 
     scenario = with_overrides(load_scenario("quick"), steps=1)
@@ -151,7 +146,7 @@ def test_a_failed_optimize_leaves_no_empty_out_folder(monkeypatch, capsys, tmp_p
 
 def test_input_errors_come_before_any_progress_bar(monkeypatch, capsys, tmp_path):
     from porofilm.optimize.study import optimize
-    from porofilm.optimize.test_functions import objective_space
+    from porofilm.optimize.benchmark_problems import objective_space
 
     # a study of seed 1; asking for it with seed 0 is refused once the storage is open
     optimize(lambda params, seed: 0.0, objective_space("branin"), 1, storage=f"sqlite:///{tmp_path / 's.db'}",
@@ -179,12 +174,13 @@ def help_text(monkeypatch, capsys, *verb):
 
 
 def test_help_shows_ranges_scenarios_and_the_cluster_table(monkeypatch, capsys):
-    from porofilm.geometry.families import D_BAR_RANGE
+    from porofilm.families import family, family_names
     from porofilm.scenario import named_scenarios
 
     simulate = help_text(monkeypatch, capsys, "simulate")
-    for family, (low, high) in D_BAR_RANGE.items():
-        assert f"{family} {low:g}..{high:g}" in simulate
+    for name in family_names():
+        low, high = family(name).d_bar_range
+        assert f"{name} {low:g}..{high:g}" in simulate
     for name in named_scenarios():
         assert name in simulate
     assert "1..15" in simulate
@@ -192,3 +188,15 @@ def test_help_shows_ranges_scenarios_and_the_cluster_table(monkeypatch, capsys):
     assert "[cluster]" in optimize
     for verb in ("simulate", "optimize", "characterize", "reproduce", "demo"):
         assert "--threads" in help_text(monkeypatch, capsys, verb), verb
+
+
+def test_resuming_a_run_written_with_other_columns_exits_2_naming_the_file(monkeypatch, capsys, tmp_path):
+    from porofilm.run_directory import prepare, with_overrides
+    from porofilm.scenario import load_scenario
+
+    prepare(with_overrides(load_scenario("quick"), steps=1), tmp_path / "run").run()
+    table = tmp_path / "run" / "zprofile.csv"
+    table.write_text(table.read_text().replace("n_eps,", "", 1))  # a column an older version lacked
+    code, err = run_cli(monkeypatch, capsys, "simulate", "--resume", tmp_path / "run", "--steps", "2")
+    assert code == 2, err
+    assert str(table) in err and "another version" in err

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from porofilm.analysis.growth_comparison import crossover, growth_against_reference, region_counts
-from porofilm.analysis.runs import RunOutput
+from porofilm.analysis.run_results import RunOutput
 
 REGIONS = {"initial_z_m": [0.0, 10e-6], "material_z_m": [10e-6, 30e-6], "objective_z_m": [30e-6, 40e-6]}
 STEPS = np.arange(0, 1100, 100.0)
@@ -70,7 +70,7 @@ def test_report_compares_the_shown_design_with_the_unconfined_references(tmp_pat
     from analysis_fixtures import scenario_mapping, write_checkpoint_scenario, write_run, write_unconfined_run
 
     from porofilm.analysis.report import build_report
-    from porofilm.analysis.runs import read_run
+    from porofilm.analysis.run_results import read_run
 
     designs = []
     for seed in (1, 2):  # two runs of the design, growing faster than the references

@@ -24,7 +24,7 @@ import numpy as np
 
 from porofilm.cpu import KernelThreads, usable_threads
 from porofilm.errors import SimulationError
-from porofilm.observe.observables import population_row, profile_rows, TIMESERIES_COLUMNS, PROFILE_COLUMNS
+from porofilm.families import is_family
 from porofilm.observe.table import CsvTable
 from porofilm.observe.vtk_points import write_vtp
 from porofilm.scenario import Scenario, scenario_from_json
@@ -32,6 +32,8 @@ from porofilm.sim.biology import Biology
 from porofilm.sim.checkpoint import Checkpoint, read_checkpoint, scenario_to_json, write_checkpoint
 from porofilm.sim.kernels import integrate
 from porofilm.sim.mechanics import Mechanics
+from porofilm.sim.observables import PROFILE_COLUMNS, TIMESERIES_COLUMNS, population_row, profile_rows
+from porofilm.sim.scaffold_build import scaffold_for
 from porofilm.sim.state import ParticleState
 from porofilm.validation import check_int_range
 
@@ -90,6 +92,10 @@ def default_nutrient_field(scenario: Scenario, solid_mask: np.ndarray | None):
 class Simulation:
     """A biofilm simulation of one scenario, optionally writing its outputs to ``out_dir``.
 
+    ``scaffold``: the porous solid; None builds the one the scenario's ``[scaffold]`` table
+    names (none for family "none"). ``nutrient_field`` and ``state``: None start the scenario's
+    own (its nutrient mode on its grid, its inoculum).
+
     ``threads``: numba threads for its kernels, 1..cores; None chooses them from the particle
     count at every list rebuild, up to the calling thread's numba thread count (see
     :class:`porofilm.cpu.KernelThreads`). The trajectory is the same on any thread count; the
@@ -108,6 +114,8 @@ class Simulation:
     ):
         self.scenario = scenario
         self.threads = None if threads is None else check_int_range("threads", threads, 1, usable_threads())
+        if scaffold is None:
+            scaffold = scaffold_for(scenario)
         self.scaffold = scaffold
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.state = state if state is not None else seed_inoculum(scenario)
@@ -238,14 +246,14 @@ class Simulation:
     def _record(self, step: int) -> None:
         output = self.scenario.output
         if step % self.scenario.integration.biology_every == 0 or step == 0:
-            row = population_row(self, step)
+            row = population_row(self.state, self.field, self.scenario, step, self._last_bio)
             if self._tables is not None:
                 self._tables[0].append([row])
             self.last_row = row
         if self.out_dir is None:
             return
         if output.profile_every and step % output.profile_every == 0:
-            self._tables[1].append(profile_rows(self, step))
+            self._tables[1].append(profile_rows(self.state, self.scenario, step))
         if output.snapshot_every and step % output.snapshot_every == 0:
             self.write_snapshot(step)
         if output.checkpoint_every and step % output.checkpoint_every == 0 and step > 0:
@@ -301,7 +309,7 @@ class Simulation:
         extra = {"scenario": self.scenario.name, "timings_s": dict(self.timings)}
         scaffold = self.scenario.scaffold
         extra.update(family=scaffold.family if scaffold.family != "none" else "unconfined")
-        if scaffold.family in ("membrane", "lattice", "spheres"):
+        if is_family(scaffold.family):
             extra.update(n_unit=scaffold.n_unit, d_bar=scaffold.d_bar)
         if self.scaffold is not None and hasattr(self.scaffold, "describe"):
             extra["scaffold"] = self.scaffold.describe()
@@ -312,7 +320,7 @@ class Simulation:
     def resume(cls, out_dir: Path, *, nutrient_field=None, scaffold=None, threads: int | None = None) -> Simulation:
         """Continue the run whose files are in ``out_dir`` from its last checkpoint.
 
-        ``scaffold``: None builds it again from the scenario; False means the run had none.
+        ``scaffold``: None builds it again from the scenario.
         ``threads``: None keeps the run's recorded thread setting (a fixed count beyond this
         machine's cores becomes all of them); a count replaces it. The particles follow the
         same path on any thread count.
@@ -320,11 +328,6 @@ class Simulation:
         out_dir = Path(out_dir)
         checkpoint = read_checkpoint(out_dir / CHECKPOINT_NAME)
         scenario = scenario_from_json(checkpoint.scenario_json)
-        if scaffold is None:
-            from porofilm.sim.setup import scaffold_for
-
-            scaffold = scaffold_for(scenario)
-        scaffold = scaffold or None
         if threads is None and checkpoint.threads > 0:
             threads = min(checkpoint.threads, usable_threads())
         simulation = cls(scenario, out_dir=out_dir, nutrient_field=nutrient_field, scaffold=scaffold,

@@ -1,4 +1,5 @@
-"""``porofilm optimize``: run or resume a design study from the command line."""
+"""``porofilm optimize``: run or resume a design study from the command line; the batch
+cluster it may start from a TOML file of job options."""
 
 from __future__ import annotations
 
@@ -9,10 +10,11 @@ from typing import Annotated
 
 import typer
 
+from porofilm.commands.options import check_threads
 from porofilm.errors import ClusterStartError, InputError
+from porofilm.families import family_names
 from porofilm.validation import check_choice, check_int_range, check_range
 
-FAMILIES = ("membrane", "lattice", "spheres")
 CLUSTERS = ("slurm", "pbs")
 
 
@@ -68,9 +70,9 @@ def _wait_for_a_worker(client, cluster, timeout_s: float) -> None:
 
 
 def optimize_command(
-    family: Annotated[str | None, typer.Option(help="Scaffold family: membrane, lattice or spheres.")] = None,
+    family: Annotated[str | None, typer.Option(help=f"Scaffold family: {', '.join(family_names())}.")] = None,
     objective: Annotated[
-        str | None, typer.Option(help="Built-in test objective instead of a family: branin, hartmann6, branin-mi, hartmann6-noisy.")
+        str | None, typer.Option(help="Built-in benchmark objective instead of a family: branin, hartmann6, branin-mi, hartmann6-noisy.")
     ] = None,
     acquisition: Annotated[str, typer.Option(help="logei, ei, ucb, paper-ei or paper-ucb.")] = "logei",
     budget: Annotated[int, typer.Option(help="Trials in the study (resuming counts those already there).")] = 40,
@@ -94,7 +96,7 @@ def optimize_command(
     """Run or resume a Bayesian design study; run the same command again to resume it."""
     from porofilm.optimize.executors import check_scheduler_address
     from porofilm.optimize.sampler import ACQUISITIONS
-    from porofilm.optimize.test_functions import TEST_OBJECTIVES
+    from porofilm.optimize.benchmark_problems import BENCHMARK_OBJECTIVES
     from porofilm.outputs import removed_if_failed_and_empty
     from porofilm.storage import check_storage_url
     from porofilm.validation import check_output_dir
@@ -115,17 +117,15 @@ def optimize_command(
             raise InputError("cluster", cluster, "give either --cluster or --dask-scheduler, not both")
     out = check_output_dir("out", out)
     if threads is not None:
-        from porofilm.cpu import usable_threads
-
-        check_int_range("threads", threads, 1, usable_threads())
+        check_threads(threads)
     if storage is not None:
         check_storage_url(storage)
     if dask_scheduler is not None:
         check_scheduler_address(dask_scheduler)
     if family is not None:
-        check_choice("family", family, FAMILIES)
+        check_choice("family", family, family_names())
     else:
-        check_choice("objective", objective, TEST_OBJECTIVES)
+        check_choice("objective", objective, BENCHMARK_OBJECTIVES)
     with removed_if_failed_and_empty(out, out / "runs"):
         return _run_study(
             family, objective, acquisition, budget, workers, dask_scheduler, cluster, cluster_config, storage,
@@ -138,7 +138,7 @@ def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, 
     from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
     from porofilm.optimize.space import family_space
     from porofilm.optimize.study import optimize
-    from porofilm.optimize.test_functions import TestObjective, objective_space
+    from porofilm.optimize.benchmark_problems import BenchmarkObjective, objective_space
 
     if family is not None:
         from porofilm.objective import family_objective
@@ -148,7 +148,7 @@ def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, 
         direction, kind, label, noisy = "maximize", "family", family, True
     else:
         space = objective_space(objective)
-        fn = TestObjective(objective)
+        fn = BenchmarkObjective(objective)
         direction, kind, label, noisy = "minimize", "test", objective, fn.noisy
     name = study_name or f"{label}-{acquisition}-seed{seed}"
     if storage is None:
