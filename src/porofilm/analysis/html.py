@@ -162,9 +162,10 @@ def _growth_table(stats: dict) -> str:
              _fmt(cross["reference_total_at_end"])]]
     ahead = cross["design_ahead_from"]
     note = (f"<p>The design's mean total is ahead of unconfined growth from step {ahead} on"
-            + (f" (unconfined ahead or level until step {cross['reference_ahead_until']})" if cross["reference_ahead_until"] else "")
+            + (f" (unconfined ahead or level until step {cross['reference_ahead_until']})"
+               if cross["reference_ahead_until"] is not None else "")
             + ".</p>") if ahead is not None else "<p>The design's mean total does not end ahead of unconfined growth.</p>"
-    steps = ", ".join(str(s) for s in design["step"] + reference["step"])
+    steps = ", ".join(str(s) for s in sorted(set(design["step"] + reference["step"])))
     return (f"<h3>Against unconfined growth (region counts at step {escape(steps)})</h3>" + _table(
         ["runs of", "n", "material region (mean)", "objective region (mean)", "total at the end (mean)"], rows)
         + note)
