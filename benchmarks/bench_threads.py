@@ -10,7 +10,7 @@ average at the start is printed.
 
     python benchmarks/bench_threads.py [--budget 4] [--steps 1500] [--repeat 1] [--full]
 
-``--full`` runs the demo as ``make demo`` does (10 trials of 3500 steps).
+``--full`` runs the demo as ``make demo`` does (10 trials of the quick scenario's 12000 steps).
 """
 
 from __future__ import annotations
@@ -26,10 +26,12 @@ import time
 from pathlib import Path
 
 
-def demo_seconds(out: Path, budget: int, steps: int, pinned: bool) -> float:
-    """Wall seconds of one ``porofilm demo`` into the fresh folder ``out``."""
-    command = [sys.executable, "-m", "porofilm", "demo", "--out", str(out), "--budget", str(budget),
-               "--steps", str(steps)]
+def demo_seconds(out: Path, budget: int, steps: int | None, pinned: bool) -> float:
+    """Wall seconds of one ``porofilm demo`` into the fresh folder ``out`` (``steps`` None: the
+    quick scenario's)."""
+    command = [sys.executable, "-m", "porofilm", "demo", "--out", str(out), "--budget", str(budget)]
+    if steps is not None:
+        command += ["--steps", str(steps)]
     if pinned:
         command = ["taskset", "-c", "0", *command]
     started = time.perf_counter()
@@ -52,11 +54,11 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--full", action="store_true")
     args = parser.parse_args()
-    budget, steps = (10, 3500) if args.full else (args.budget, args.steps)
+    budget, steps = (10, None) if args.full else (args.budget, args.steps)
     if shutil.which("taskset") is None:
         raise SystemExit("needs taskset (util-linux)")
     cores = len(os.sched_getaffinity(0))
-    print(f"demo: {budget} trials of {steps} steps; {cores} cores; load average {os.getloadavg()[0]:.2f}")
+    print(f"demo: {budget} trials of {steps or 'the quick scenario'} steps; {cores} cores; load average {os.getloadavg()[0]:.2f}")
     root = Path(tempfile.mkdtemp(prefix="bench_threads_"))
     # a first demo compiles or loads numba's cache, so that no timed run pays for it
     demo_seconds(root / "warm", 2, 10, pinned=False)
