@@ -23,7 +23,9 @@ class FamilyObjective:
     ``out_root/<family>_n<N>_d<D>_s<seed>`` (prefixed by the base scenario's name when that is not
     a family's own, e.g. ``quick-membrane_...``); a finished run there is read back and an interrupted
     one resumed, so re-evaluating a design never repeats work. value = N_bio, the number of
-    particles whose centre lies in the objective region at the end.
+    particles whose centre lies in the objective region at the end. A design whose pores are
+    narrower than any cell (:func:`blocked_design`) is 0 without a run: info then holds
+    ``blocked: True`` and the throat diameter in m, and no run directory.
     """
 
     family: str
@@ -36,7 +38,14 @@ class FamilyObjective:
             name = f"{self.base.name}-{name}"  # runs of different base scenarios never share a folder
         return Path(self.out_root) / name
 
+    def feasible(self, params: Mapping[str, float]) -> bool:
+        """False for a design whose scaffold blocks every cell (its value is known to be 0)."""
+        return not blocked_design(self.base, self.family, params)
+
     def __call__(self, params: Mapping[str, float], seed: int) -> EvaluationResult:
+        if blocked_design(self.base, self.family, params):
+            return EvaluationResult(value=0.0, info={"blocked": True, "throat_diameter_m": _throat_m(
+                self.base, self.family, params)})
         scenario = with_overrides(
             self.base, seed=int(seed), family=self.family, n_unit=int(params["n_unit"]), d_bar=float(params["d_bar"])
         )
@@ -53,6 +62,23 @@ class FamilyObjective:
                 "sim_wall_s": round(time.perf_counter() - started, 3),
             },
         )
+
+
+def _scaffold(base: Scenario, family: str, params: Mapping[str, float]):
+    from porofilm.sim.setup import scaffold_for
+
+    return scaffold_for(with_overrides(base, family=family, n_unit=int(params["n_unit"]), d_bar=float(params["d_bar"])))
+
+
+def _throat_m(base: Scenario, family: str, params: Mapping[str, float]) -> float:
+    return float(_scaffold(base, family, params).metrics().throat_diameter_m)
+
+
+def blocked_design(base: Scenario, family: str, params: Mapping[str, float]) -> bool:
+    """True when the design's narrowest throat is narrower than ``base``'s initial cell diameter
+    (:meth:`porofilm.geometry.base.Scaffold.blocks_cell`): no cell can cross the material, so
+    N_bio is 0 without simulating. params: {"n_unit": int, "d_bar": float}."""
+    return _scaffold(base, family, params).blocks_cell(base.cells.initial_diameter_m)
 
 
 def family_objective(
