@@ -20,6 +20,8 @@ from scipy.stats import qmc
 
 AcquisitionCallable = Callable[[torch.Tensor], torch.Tensor]
 """x of shape (b, 1, d) -> values of shape (b,)."""
+FeasibleCallable = Callable[[torch.Tensor], torch.Tensor]
+"""x of shape (c, d) -> (c,) booleans, False where a point must not be proposed."""
 
 _CHUNK = 2048
 # The joint search over all starts stops early (loose tolerances: it only has to find the
@@ -46,6 +48,7 @@ def maximize_mixed(
     incumbents: torch.Tensor | None = None,
     around_samples: int = 64,
     around_scale: float = 0.02,
+    feasible: FeasibleCallable | None = None,
 ) -> tuple[torch.Tensor, float]:
     """The maximizer of ``acquisition`` and its value.
 
@@ -61,7 +64,10 @@ def maximize_mixed(
     incumbents: points (s, d) with admissible integer values, e.g. the best observed designs;
         ``around_samples`` perturbations of each (standard deviation ``around_scale`` times
         each continuous input's range) are scored too.
+    feasible: which points may be proposed; the others are never chosen, never start a
+        gradient search, and a search that ends on one keeps its start.
     Returns x of shape (d,) and the acquisition value there.
+    Raises InfeasibleError when no point scored is feasible.
     """
     dtype = bounds.dtype
     d = bounds.shape[-1]
@@ -89,7 +95,7 @@ def maximize_mixed(
         noise = torch.randn(around.shape[0], len(cont_cols), generator=generator, dtype=dtype)
         around[:, cont_cols] = torch.clamp(around[:, cont_cols] + noise * around_scale * (upper - lower), lower, upper)
         x_raw = torch.cat([x_raw, around])
-    values = _evaluate(acquisition, x_raw)
+    values = _masked(_evaluate(acquisition, x_raw), x_raw, feasible)
 
     if cont_cols:
         finite = torch.nan_to_num(values, nan=-torch.inf)
@@ -99,22 +105,37 @@ def maximize_mixed(
         if n_inc:
             per_incumbent = finite[n_grid:].reshape(n_inc, around_samples)
             starts_idx.update((per_incumbent.argmax(dim=1) + n_grid + torch.arange(n_inc) * around_samples).tolist())
+        if feasible is not None:  # an infeasible start would only be searched to be thrown away
+            starts_idx = {i for i in starts_idx if bool(torch.isfinite(finite[i]))} or {int(finite.argmax())}
         starts = x_raw[sorted(starts_idx)]
         refined = _refine(acquisition, starts, cont_cols, lower, upper)
         candidates = torch.cat([x_raw, refined])
-        values = torch.cat([values, _evaluate(acquisition, refined)])
+        values = torch.cat([values, _masked(_evaluate(acquisition, refined), refined, feasible)])
     else:
         candidates = x_raw
 
     values = torch.nan_to_num(values, nan=-torch.inf).masked_fill(_excluded(candidates, exclude, exclude_tol), -torch.inf)
     best = int(values.argmax())
     x, value = candidates[best].clone(), float(values[best])
+    if feasible is not None and not bool(feasible(x.unsqueeze(0))[0]):
+        raise InfeasibleError(f"none of the {candidates.shape[0]} points scored is a feasible design")
     if cont_cols and math.isfinite(value):
         polished = _refine(acquisition, x.unsqueeze(0), cont_cols, lower, upper, POLISH_OPTIONS)
-        polished_value = float(_evaluate(acquisition, polished)[0])
+        polished_value = float(_masked(_evaluate(acquisition, polished), polished, feasible)[0])
         if polished_value > value and not bool(_excluded(polished, exclude, exclude_tol)[0]):
             x, value = polished[0], polished_value
     return x, value
+
+
+class InfeasibleError(ValueError):
+    """No feasible point was found among those scored."""
+
+
+def _masked(values: torch.Tensor, x: torch.Tensor, feasible: FeasibleCallable | None) -> torch.Tensor:
+    """``values`` (c,) with -inf where ``feasible`` rejects the point of ``x`` (c, d)."""
+    if feasible is None:
+        return values
+    return values.masked_fill(~torch.as_tensor(feasible(x), dtype=torch.bool).reshape(-1), -torch.inf)
 
 
 def _excluded(candidates: torch.Tensor, exclude: torch.Tensor | None, tol: float) -> torch.Tensor:

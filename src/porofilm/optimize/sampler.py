@@ -34,13 +34,21 @@ Coordinates. Every evaluated design is kept as a point u of the unit cube:
 The initial design is point ``number`` of a scrambled Sobol sequence seeded with the study
 seed (the same points in both recipes). BO begins once ``n_init`` trials exist and at least
 two have values; until then the Sobol sequence continues.
+
+Known-infeasible designs. With ``feasible`` (a callable design -> bool, e.g.
+:meth:`porofilm.objective.FamilyObjective.feasible`, False where geometry alone says the
+value is known, a scaffold whose pores block every cell) no rejected design is proposed:
+trial ``number`` of the start takes the ``number``-th feasible point of the Sobol sequence,
+and the acquisition is maximized over feasible designs only. The callable is asked about
+every candidate the acquisition search scores (a few thousand per proposal), so it should
+cost well under a millisecond.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,6 +71,9 @@ from porofilm.validation import check_choice, check_int_range, check_non_negativ
 
 ACQUISITIONS = ("logei", "ei", "ucb", "paper-ei", "paper-ucb")
 RELAXED_PREFIX = "relaxed_"
+FeasibleDesign = Callable[[Mapping[str, int | float]], bool]
+"""design -> False where the design must not be proposed (its value is known without a run)."""
+_SOBOL_SEARCH_LIMIT = 1 << 12
 
 
 @dataclass(frozen=True)
@@ -165,6 +176,8 @@ class _DesignSampler(BaseSampler):
     torch_threads: torch threads while fitting and proposing (restored after; None leaves
         torch alone). The default, 1, makes the designs independent of the host's core
         count (a sum over threads rounds differently) and is fastest for small GPs.
+    feasible: design -> bool, or None (every design feasible); rejected designs are never
+        proposed (module docstring). It must be picklable where the sampler is.
     """
 
     _paper = False
@@ -177,6 +190,7 @@ class _DesignSampler(BaseSampler):
         *,
         concurrency: int = 1,
         torch_threads: int | None = 1,
+        feasible: FeasibleDesign | None = None,
     ) -> None:
         settings = settings if settings is not None else self._default_settings()
         if not isinstance(settings, SamplerSettings):
@@ -193,6 +207,9 @@ class _DesignSampler(BaseSampler):
         self.seed = int(seed)
         self.concurrency = check_int_range("concurrency", concurrency, 1, 1 << 20)
         self.torch_threads = None if torch_threads is None else check_int_range("torch_threads", torch_threads, 1, 4096)
+        if feasible is not None and not callable(feasible):
+            raise InputError("feasible", feasible, "must be a callable design -> bool, or None")
+        self.feasible = feasible
         self.gp_settings = GPSettings(paper=settings.paper, noisy=settings.noisy, fit_restarts=settings.fit_restarts)
         self.acq_settings = AcquisitionSettings(kind=settings.kind, xi=settings.xi, kappa=settings.kappa)
         self._bound: dict[DesignSpace, _DesignSampler] = {}
@@ -211,7 +228,8 @@ class _DesignSampler(BaseSampler):
             return self
         if space not in self._bound:
             self._bound[space] = type(self)(
-                space, self.settings, self.seed, concurrency=self.concurrency, torch_threads=self.torch_threads
+                space, self.settings, self.seed, concurrency=self.concurrency, torch_threads=self.torch_threads,
+                feasible=self.feasible,
             )
         return self._bound[space]
 
@@ -294,11 +312,19 @@ class _DesignSampler(BaseSampler):
 
     # -- proposals ---------------------------------------------------------------------
     def sobol_point(self, index: int) -> Proposal:
-        """Point ``index`` of the scrambled Sobol sequence seeded with the study seed."""
+        """Point ``index`` of the scrambled Sobol sequence seeded with the study seed; with
+        ``feasible``, the ``index``-th of its points that is feasible."""
+        accept = self.feasible or (lambda design: True)
         count = 1 << max(0, math.ceil(math.log2(index + 1)))
-        u = qmc.Sobol(self.space.dim, scramble=True, seed=self.seed).random(count)[index]
-        design = self.space.from_uniform(u)
-        return Proposal(design=design, unit=self._sobol_unit(u, design), phase="sobol")
+        while count <= _SOBOL_SEARCH_LIMIT:
+            found = -1
+            for u in qmc.Sobol(self.space.dim, scramble=True, seed=self.seed).random(count):
+                design = self.space.from_uniform(u)
+                found += bool(accept(design))
+                if found == index:
+                    return Proposal(design=design, unit=self._sobol_unit(u, design), phase="sobol")
+            count *= 2
+        raise InputError("feasible", self.feasible, f"accepts fewer than {index + 1} of {_SOBOL_SEARCH_LIMIT} Sobol designs")
 
     def propose(
         self,
@@ -357,9 +383,23 @@ class _DesignSampler(BaseSampler):
             seed=self.seed * 100_003 + number,
             exclude=pending,
             incumbents=incumbents,
+            feasible=None if self.feasible is None else self._feasible_points,
         )
         design, unit = self._design_and_unit((x / scale).numpy())
         return Proposal(design=design, unit=unit, phase="bo")
+
+    def _feasible_points(self, x: torch.Tensor) -> torch.Tensor:
+        """(c,) booleans: which model-coordinate points (c, d) are feasible designs."""
+        units = (x / self._scale).numpy()
+        known: dict[tuple, bool] = {}
+        out = torch.empty(units.shape[0], dtype=torch.bool)
+        for row, u in enumerate(units):
+            design = self._design_and_unit(u)[0]
+            key = tuple(design.values())
+            if key not in known:
+                known[key] = bool(self.feasible(design))
+            out[row] = known[key]
+        return out
 
     def fit(self, observed_units: np.ndarray, observed_values: np.ndarray, number: int = 0):
         """The fitted GP on (n, d) unit points and (n,) values (maximization)."""
@@ -460,7 +500,8 @@ def make_sampler(
     *,
     concurrency: int = 1,
     torch_threads: int | None = 1,
+    feasible: FeasibleDesign | None = None,
 ) -> BayesianSampler | SeedRecipeSampler:
     """The sampler of ``settings.acquisition``: the seed recipe for ``paper-*``, else porofilm's."""
     cls = SeedRecipeSampler if settings.paper else BayesianSampler
-    return cls(space, settings, seed, concurrency=concurrency, torch_threads=torch_threads)
+    return cls(space, settings, seed, concurrency=concurrency, torch_threads=torch_threads, feasible=feasible)

@@ -148,6 +148,7 @@ def optimize(
     study_attrs: Mapping[str, object] | None = None,
     on_progress: Callable[[StudyProgress], None] | None = None,
     torch_threads: int | None = 1,
+    feasible: Callable[[Mapping[str, int | float]], bool] | None = None,
 ) -> OptimizationResult:
     """Run (or resume) a study of ``budget`` trials and return the best design.
 
@@ -161,6 +162,9 @@ def optimize(
     timeout_s: an evaluation running longer becomes a FAIL trial.
     study_attrs: extra study user attrs ("family", "steps", "objective_kind", ...).
     torch_threads: torch threads while proposing (restored after); None leaves torch alone.
+    feasible: design -> bool; designs it rejects are never proposed (their value is known
+        without a run). None: the objective's own ``feasible`` method when it has one
+        (:class:`porofilm.objective.FamilyObjective`: False where the pores block every cell).
     """
     check_int_range("budget", budget, 1, 10_000_000)
     check_choice("acquisition", acquisition, ACQUISITIONS)
@@ -173,7 +177,10 @@ def optimize(
     settings = SamplerSettings(acquisition=acquisition, n_init=n_init, xi=xi, kappa=kappa, noisy=noisy)
     if executor is None:
         executor = InlineExecutor() if workers == 1 and timeout_s is None else ProcessExecutor(workers)
-    sampler = make_sampler(space, settings, seed, concurrency=executor.capacity, torch_threads=torch_threads)
+    if feasible is None:
+        feasible = getattr(objective, "feasible", None)
+    sampler = make_sampler(space, settings, seed, concurrency=executor.capacity, torch_threads=torch_threads,
+                           feasible=feasible)
     sign = 1.0 if direction == "maximize" else -1.0
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
