@@ -18,99 +18,39 @@ import argparse
 import json
 import math
 import os
+import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
-from porofilm.optimize.sampler import BayesianSampler, SamplerSettings, make_sampler
-from porofilm.optimize.space import IntParam
-from porofilm.optimize.study import evaluation_seed
-from porofilm.optimize.test_functions import TEST_OBJECTIVES, TestObjective, objective_minimum, objective_space
-from porofilm.torch_threads import torch_threads
+sys.path.insert(0, str(Path(__file__).parent))
+
+import bench_bo_suite as suite  # noqa: E402
+from bo_problems import OwnProblem  # noqa: E402
+
+from porofilm.optimize.sampler import SamplerSettings, make_sampler  # noqa: E402
+from porofilm.optimize.test_functions import TEST_OBJECTIVES, TestObjective, objective_minimum, objective_space  # noqa: E402
+from porofilm.torch_threads import torch_threads  # noqa: E402
 
 PORO_METHODS = ("logei", "ei", "ucb", "paper-ei")
 
 
-def _sobol_designs(name: str, seed: int, n_init: int) -> list[dict]:
-    sampler = BayesianSampler(objective_space(name), SamplerSettings(n_init=n_init), seed)
-    return [sampler.sobol_point(k).design for k in range(n_init)]
-
-
 def run_porofilm(name, acquisition, seed, n_init, evals):
-    f, space = TestObjective(name), objective_space(name)
-    sampler = make_sampler(space, SamplerSettings(acquisition=acquisition, n_init=n_init, noisy=f.noisy), seed)
-    units, values, designs, times = [], [], [], []
-    for k in range(evals):
-        start = time.perf_counter()
-        proposal = sampler.propose(k, np.array(units).reshape(-1, space.dim), np.array(values))
-        if proposal.phase == "bo":
-            times.append(time.perf_counter() - start)
-        designs.append(proposal.design)
-        units.append(proposal.unit)
-        values.append(-f(proposal.design, evaluation_seed(seed, k)))
-    return designs, [-v for v in values], times
+    return suite.run_porofilm(OwnProblem(name), seed, n_init, evals, {"acquisition": acquisition})
 
 
 def run_random(name, seed, n_init, evals):
-    f, space = TestObjective(name), objective_space(name)
-    rng = np.random.default_rng(seed)
-    designs = _sobol_designs(name, seed, n_init) + [space.from_uniform(rng.random(space.dim)) for _ in range(evals - n_init)]
-    return designs, [f(d, evaluation_seed(seed, k)) for k, d in enumerate(designs)], []
+    return suite.run_random(OwnProblem(name), seed, n_init, evals)
 
 
 def run_bayes_opt(name, seed, n_init, evals):
-    from bayes_opt import BayesianOptimization, acquisition
-
-    f, space = TestObjective(name), objective_space(name)
-    bounds = {p.name: (p.low, p.high + 1 - 1e-9) if isinstance(p, IntParam) else (p.low, p.high) for p in space.params}
-
-    def floor(params):
-        return {p.name: int(math.floor(params[p.name])) if isinstance(p, IntParam) else float(params[p.name]) for p in space.params}
-
-    optimizer = BayesianOptimization(
-        f=None, pbounds=bounds, acquisition_function=acquisition.ExpectedImprovement(xi=1e-4, random_state=seed),
-        random_state=seed, verbose=0, allow_duplicate_points=True,
-    )
-    designs, values, times = [], [], []
-    for k, design in enumerate(_sobol_designs(name, seed, n_init)):
-        relaxed = {p.name: design[p.name] + 0.5 if isinstance(p, IntParam) else design[p.name] for p in space.params}
-        value = f(design, evaluation_seed(seed, k))
-        optimizer.register(params=relaxed, target=-value)
-        designs.append(design), values.append(value)
-    for k in range(n_init, evals):
-        start = time.perf_counter()
-        relaxed = optimizer.suggest()
-        times.append(time.perf_counter() - start)
-        design = floor(relaxed)
-        value = f(design, evaluation_seed(seed, k))
-        optimizer.register(params=relaxed, target=-value)
-        designs.append(design), values.append(value)
-    return designs, values, times
+    return suite.run_bayes_opt(OwnProblem(name), seed, n_init, evals)
 
 
 def run_optuna_gp(name, seed, n_init, evals):
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    f, space = TestObjective(name), objective_space(name)
-    study = optuna.create_study(sampler=optuna.samplers.GPSampler(seed=seed, n_startup_trials=n_init, deterministic_objective=not f.noisy))
-    for design in _sobol_designs(name, seed, n_init):
-        study.enqueue_trial(design)
-    times = []
-
-    def objective(trial):
-        start = time.perf_counter()
-        design = {
-            p.name: trial.suggest_int(p.name, p.low, p.high) if isinstance(p, IntParam) else trial.suggest_float(p.name, p.low, p.high)
-            for p in space.params
-        }
-        if trial.number >= n_init:
-            times.append(time.perf_counter() - start)
-        return f(design, evaluation_seed(seed, trial.number))
-
-    study.optimize(objective, n_trials=evals)
-    return [t.params for t in study.trials], [t.value for t in study.trials], times
+    return suite.run_optuna_gp(OwnProblem(name), seed, n_init, evals)
 
 
 def log_regret(name, designs, values, upto):
