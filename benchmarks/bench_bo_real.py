@@ -27,6 +27,7 @@ import json
 import math
 import os
 import sys
+import time
 import warnings
 from collections import defaultdict
 from dataclasses import dataclass, field
@@ -156,6 +157,36 @@ def print_table(records: dict, problem: TableProblem) -> None:
               + f"{row['blocked_evaluations']:15.1f}{row['s_per_suggestion']:8.3f}", flush=True)
 
 
+def time_large(n_observations: int, repeats: int = 3) -> dict:
+    """Median wall and CPU seconds of one porofilm proposal on the membrane's family space
+    (N_unit 1..15, continuous D) with ``n_observations`` random observations, without and
+    with the quick scenario's blocked-design check (``FamilyObjective.feasible``):
+    {label: (wall_s, cpu_s)}."""
+    import tempfile
+
+    from porofilm.objective import family_objective
+    from porofilm.optimize.sampler import SamplerSettings, make_sampler
+    from porofilm.optimize.space import family_space
+
+    space = family_space("membrane")
+    objective = family_objective("membrane", steps=None, out_root=Path(tempfile.mkdtemp()), scenario="quick")
+    rng = np.random.default_rng(0)
+    designs = [space.from_uniform(u) for u in rng.random((n_observations, space.dim))]
+    values = np.array([0.0 if not objective.feasible(d) else 300 + 50 * d["d_bar"] + rng.normal(0, 20) for d in designs])
+    out = {}
+    for label, feasible in (("porofilm", None), ("porofilm-feasible", objective.feasible)):
+        sampler = make_sampler(space, SamplerSettings(), 0, feasible=feasible)
+        units = np.array([sampler.unit_of(d) for d in designs])
+        wall, cpu = [], []
+        for k in range(repeats):
+            start, start_cpu = time.perf_counter(), time.process_time()
+            sampler.propose(n_observations + k, units, values)
+            wall.append(time.perf_counter() - start)
+            cpu.append(time.process_time() - start_cpu)
+        out[label] = (float(np.median(wall)), float(np.median(cpu)))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, default=10)
@@ -165,7 +196,14 @@ def main() -> None:
     parser.add_argument("--record", default=None)
     parser.add_argument("--table-only", action="store_true")
     parser.add_argument("--summary", default=None, help="JSON file for the summary (docs/results/render.py reads it)")
+    parser.add_argument("--large", type=int, default=0,
+                        help="only time one proposal with this many observations on the membrane's family space")
     args = parser.parse_args()
+    if args.large:
+        with torch_threads(1):
+            for label, (wall, cpu) in time_large(args.large).items():
+                print(f"{label:<18} {wall:6.2f} s ({cpu:.2f} CPU-s) for one proposal with {args.large} observations")
+        return
     warnings.simplefilter("ignore")
     problem = TableProblem()
     if problem.missing():  # not an error of the benchmark: its input is still being measured
