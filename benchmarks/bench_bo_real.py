@@ -201,8 +201,12 @@ def main() -> None:
     args = parser.parse_args()
     if args.large:
         with torch_threads(1):
-            for label, (wall, cpu) in time_large(args.large).items():
-                print(f"{label:<18} {wall:6.2f} s ({cpu:.2f} CPU-s) for one proposal with {args.large} observations")
+            timings = time_large(args.large)
+        for label, (wall, cpu) in timings.items():
+            print(f"{label:<18} {wall:6.2f} s ({cpu:.2f} CPU-s) for one proposal with {args.large} observations")
+        if args.summary:
+            Path(args.summary).write_text(json.dumps({"observations": args.large, "seconds": {
+                label: {"wall": wall, "cpu": cpu} for label, (wall, cpu) in timings.items()}}, indent=1) + "\n")
         return
     warnings.simplefilter("ignore")
     problem = TableProblem()

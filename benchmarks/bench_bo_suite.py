@@ -228,9 +228,12 @@ def summary(records: dict, problems) -> dict:
     for name in problems:
         checkpoints = CHECKPOINTS
         minimum = PROBLEMS[name].minimum
-        methods = {}
-        for (p, m, _), r in sorted(records.items()):
-            if p == name:
+        runs = {(m, seed): r for (p, m, seed), r in records.items() if p == name}
+        names = {m for m, _ in runs}
+        complete = sorted({seed for _, seed in runs if all((m, seed) in runs for m in names)})
+        methods = {}  # only seeds that every method has run, so that all medians share their seeds
+        for (m, seed), r in sorted(runs.items()):
+            if seed in complete:
                 methods.setdefault(m, []).append(r)
         table = {}
         for method, rows in methods.items():
@@ -293,7 +296,7 @@ def main() -> None:
         present = [p for p in problems if any(key[0] == p for key in records)]
         print_table(records, present, [*runners, *sorted({m for (_, m, _) in records} - set(runners))])
         if args.summary:
-            Path(args.summary).write_text(json.dumps(summary(records, present), indent=1, sort_keys=True) + "\n")
+            Path(args.summary).write_text(json.dumps(summary(records, present), indent=1) + "\n")
         return
     with torch_threads(1):
         for seed in range(args.first_seed, args.first_seed + args.seeds):

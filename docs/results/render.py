@@ -1,9 +1,10 @@
-"""Write the generated tables of docs/reproduction.md from the results under docs/results/.
+"""Write the generated tables of docs/reproduction.md and docs/optimize.md from the results under docs/results/.
 
 Each table sits between ``<!-- begin generated: NAME -->`` and ``<!-- end generated: NAME -->``
 and is rewritten from the CSV and JSON files it names; the text around it is left alone.
 ``--check`` rewrites nothing and exits 1 when a table is out of date. A table whose inputs are
-missing is left as it is, with a warning.
+missing is left as it is, with a warning. The optimizer's tables read the summaries that
+benchmarks/bench_bo_suite.py and benchmarks/bench_bo_real.py write with ``--summary``.
 
     python docs/results/render.py [--check]
 """
@@ -20,7 +21,7 @@ from collections import defaultdict
 from pathlib import Path
 
 HERE = Path(__file__).parent
-DOC = HERE.parent / "reproduction.md"
+DOCS = (HERE.parent / "reproduction.md", HERE.parent / "optimize.md")
 QUANTITIES = (("het", "HET"), ("eps", "EPS"), ("zmax_um", "highest (um)"),
               ("n_material", "in material region"), ("n_objective", "in objective region"))
 
@@ -172,9 +173,81 @@ def study_tables(folder: str):
     return make
 
 
+BO_METHODS = ("porofilm", "optuna-gp", "bayes_opt", "botorch", "random")
+BO_CHECKPOINTS = ("10", "20", "40")
+
+
+def _iqr(row, c) -> str:
+    return f"{row['median'][c]:.2f} [{row['q25'][c]:.2f}, {row['q75'][c]:.2f}]"
+
+
+def bo_suite_table(half: str):
+    """Per problem of one half of the suite: median log10 regret [IQR] of each method, porofilm's rank."""
+    def make() -> str:
+        summary = json.loads((HERE / "bo-suite" / "summary.json").read_text())
+        problems = [name for name, entry in summary.items() if entry["half"] == half]
+        if not problems:
+            raise FileNotFoundError(2, "no problem of this half", str(HERE / "bo-suite" / "summary.json"))
+        lines = ["| problem | method | @10 | @20 | @40 | s / suggestion | seeds |",
+                 "| --- | --- | --- | --- | --- | --- | --- |"]
+        ranks = {c: [] for c in BO_CHECKPOINTS}
+        gaps = {c: [] for c in BO_CHECKPOINTS}
+        for name in problems:
+            entry = summary[name]
+            for method in [m for m in BO_METHODS if m in entry["methods"]]:
+                row = entry["methods"][method]
+                cells = " | ".join(_iqr(row, c) for c in BO_CHECKPOINTS)
+                lines.append(f"| {name} | {method} | {cells} | {row['s_per_suggestion']:.2f} | {row['seeds']} |")
+            cells = " | ".join(f"{entry['rank'][c]} ({entry['gap'][c]:+.2f})" if c in entry["rank"] else "-"
+                               for c in BO_CHECKPOINTS)
+            lines.append(f"| {name} | porofilm's rank (its median minus the best peer's) | {cells} | | |")
+            for c in BO_CHECKPOINTS:
+                if c in entry["rank"]:
+                    ranks[c].append(entry["rank"][c])
+                    gaps[c].append(entry["gap"][c])
+        lines.append("")
+        lines.append(f"Over the {len(problems)} problems, porofilm's median rank at 10 / 20 / 40 evaluations: "
+                     + " / ".join(f"{statistics.median(ranks[c]):g}" for c in BO_CHECKPOINTS)
+                     + "; its largest lag behind the best peer: "
+                     + " / ".join(f"{max(gaps[c]):+.2f}" for c in BO_CHECKPOINTS) + " decades.")
+        return "\n".join(lines) + "\n"
+    return make
+
+
+def bo_real_table() -> str:
+    summary = json.loads((HERE / "bo-real-objective" / "summary.json").read_text())
+    lines = [f"Best design's seed mean N_bio {summary['best_mean']:.1f}, tolerance (one seed standard deviation) "
+             f"{summary['tolerance']:.1f}; seeds per design {summary['seeds_per_design']}; "
+             f"{summary['blocked_designs']} of {summary['designs']} designs blocked.", "",
+             "| method | evaluations to the best design, median [IQR] | reached | regret @10 | @20 | @40 "
+             "| blocked designs evaluated | s / suggestion |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for method in ("porofilm", "porofilm-feasible", *BO_METHODS[1:]):
+        row = summary["methods"].get(method)
+        if row is None:
+            continue
+        regret = " | ".join(f"{row['regret'][c]:.1f}" if c in row["regret"] else "-" for c in BO_CHECKPOINTS)
+        lines.append(f"| {method} | {row['evals_to_best_median']:.1f} [{row['evals_to_best_q25']:.1f}, "
+                     f"{row['evals_to_best_q75']:.1f}] | {row['reached']} of {row['seeds']} | {regret} | "
+                     f"{row['blocked_evaluations']:.1f} | {row['s_per_suggestion']:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def bo_large_line() -> str:
+    timing = json.loads((HERE / "bo-real-objective" / "large.json").read_text())
+    seconds = timing["seconds"]
+    return (f"One proposal with {timing['observations']} observations on the membrane's family space took "
+            f"{seconds['porofilm']['cpu']:.2f} CPU-s ({seconds['porofilm']['wall']:.2f} s wall), and "
+            f"{seconds['porofilm-feasible']['cpu']:.2f} CPU-s ({seconds['porofilm-feasible']['wall']:.2f} s wall) "
+            "with the blocked-design check.\n")
+
+
 TABLES = {"nufeb-scaffold": nufeb_scaffold_table, "quick-mechanism": designs_table("quick-mechanism"),
           "paper-scale-runs": designs_table("paper-scale"),
-          "quick-reproduction": study_tables("quick")}
+          "quick-reproduction": study_tables("quick"),
+          "bo-suite-reporting": bo_suite_table("reporting"), "bo-suite-tuning": bo_suite_table("tuning"),
+          "bo-suite-own": bo_suite_table("own"), "bo-real-objective": bo_real_table,
+          "bo-large": bo_large_line}
 
 
 def render(text: str) -> str:
@@ -196,14 +269,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="exit 1 if a generated table is out of date")
     args = parser.parse_args()
-    current = DOC.read_text()
-    fresh = render(current)
-    if args.check:
-        if fresh != current:
-            print(f"{DOC} is out of date: run python docs/results/render.py", file=sys.stderr)
-            sys.exit(1)
-        return
-    DOC.write_text(fresh)
+    stale = False
+    for doc in DOCS:
+        current = doc.read_text()
+        fresh = render(current)
+        if args.check:
+            if fresh != current:
+                print(f"{doc} is out of date: run python docs/results/render.py", file=sys.stderr)
+                stale = True
+            continue
+        doc.write_text(fresh)
+    if stale:
+        sys.exit(1)
 
 
 if __name__ == "__main__":
