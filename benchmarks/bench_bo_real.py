@@ -5,7 +5,9 @@ scenario on the grid N_unit 1..15 x D in {0.1, 0.2, ..., 0.9}, for seeds 1..3 (m
 there). Here that grid is a design space of two integers (n_unit, d_step with
 D = 0.1 + 0.1 d_step); a trial of seed s, number k looks up the value of one of the
 design's measured seeds (chosen by the evaluation seed), so that a method sees the
-simulator's seed noise; regret is measured on the design's seed mean. Minimized: -N_bio.
+simulator's seed noise; regret is measured on the design's seed mean. Only the seeds that
+every design has are used (a table still being measured may hold more for some). Minimized:
+-N_bio.
 
 Printed per method, over the benchmark's seeds: the evaluations needed to first evaluate a
 design whose seed mean is within one seed standard deviation of the best design's (the
@@ -64,7 +66,10 @@ class TableProblem:
                 key = (int(row["n_unit"]), int(round((float(row["d_bar"]) - 0.1) / 0.1)))
                 runs[key][int(row["seed"])] = float(row["n_bio"])
                 blocked[key] = row["blocked"] == "1"
-        self.runs.update({"values": dict(runs), "blocked": blocked})
+        # Only the seeds measured for every design, so that every design's mean has the same seeds.
+        shared = set.intersection(*(set(v) for v in runs.values())) if len(runs) == len(self.designs) else set()
+        runs = {key: {s: v for s, v in values.items() if s in shared} for key, values in runs.items()}
+        self.runs.update({"values": runs if shared else {}, "blocked": blocked})
 
     @property
     def space(self) -> DesignSpace:
