@@ -39,7 +39,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from bench_bo_suite import PEERS, RUNNERS, chosen_value, read_records, record_of, run_porofilm  # noqa: E402
+from bench_bo_suite import PEERS, RUNNERS, chosen_value, read_records, record_of, run_porofilm, runs_by_method  # noqa: E402
 
 from porofilm.optimize.space import DesignSpace, IntParam  # noqa: E402
 from porofilm.torch_threads import torch_threads  # noqa: E402
@@ -128,10 +128,7 @@ def summary(records: dict, problem: TableProblem) -> dict:
     never reaches it counts as evals + 1), the share that reached it, the median regret in
     particles at each checkpoint, the mean blocked evaluations and seconds per suggestion."""
     out = {}
-    by_method = defaultdict(list)
-    for (_, method, _), r in sorted(records.items()):
-        by_method[method].append(r)
-    for method, rows in by_method.items():
+    for method, rows in runs_by_method(records, problem.name).items():
         reach = [evaluations_to_best(r, problem) for r in rows]
         counted = [r if r is not None else rows[0]["evals"] + 1 for r in reach]
         times = [t for r in rows for t in r["times"]]

@@ -220,6 +220,19 @@ def read_records(path: str | None, evals: int, n_init: int) -> dict:
     return records
 
 
+def runs_by_method(records: dict, problem: str) -> dict[str, list[dict]]:
+    """{method: its runs of ``problem``}, on the seeds that every method has run only, so
+    that all medians of a problem share their seeds."""
+    runs = {(m, seed): r for (p, m, seed), r in records.items() if p == problem}
+    names = {m for m, _ in runs}
+    complete = {seed for _, seed in runs if all((m, seed) in runs for m in names)}
+    methods: dict[str, list[dict]] = {}
+    for (m, seed), r in sorted(runs.items()):
+        if seed in complete:
+            methods.setdefault(m, []).append(r)
+    return methods
+
+
 def summary(records: dict, problems) -> dict:
     """{problem: {"half", "methods": {method: {"median": {c: ..}, "q25", "q75", "seeds",
     "s_per_suggestion"}}, "rank": {c: porofilm's rank among the peers, 1 = lowest median
@@ -228,13 +241,7 @@ def summary(records: dict, problems) -> dict:
     for name in problems:
         checkpoints = CHECKPOINTS
         minimum = PROBLEMS[name].minimum
-        runs = {(m, seed): r for (p, m, seed), r in records.items() if p == name}
-        names = {m for m, _ in runs}
-        complete = sorted({seed for _, seed in runs if all((m, seed) in runs for m in names)})
-        methods = {}  # only seeds that every method has run, so that all medians share their seeds
-        for (m, seed), r in sorted(runs.items()):
-            if seed in complete:
-                methods.setdefault(m, []).append(r)
+        methods = runs_by_method(records, name)
         table = {}
         for method, rows in methods.items():
             checkpoints = [c for c in checkpoints if c <= min(r["evals"] for r in rows)]
