@@ -11,8 +11,9 @@ the integer parameters enumerated exactly (:func:`porofilm.optimize.maximize.max
     study.optimize(f, n_trials=40)  # f returns (n_bio, solid_fraction)
 
 Known constraints (``feasible``: design -> bool, e.g. a printer's smallest feature from the
-scaffold's geometry) are never violated by a proposal: infeasible Sobol points are skipped and
-infeasible candidates of the acquisition search are not chosen. The schedule of pending
+scaffold's geometry) are never violated by a proposal, as in the single-objective samplers:
+trial k of the start is the k-th feasible Sobol point and the acquisition search skips
+rejected candidates. The schedule of pending
 points is that of the single-objective samplers (:mod:`porofilm.optimize.sampler`): with
 ``concurrency`` c, trial k observes the COMPLETE trials numbered k - c and below and treats
 the later ones, and any still running, as pending (``X_pending``). A proposal is a function of
@@ -33,23 +34,17 @@ from optuna.distributions import BaseDistribution
 from optuna.samplers import BaseSampler, RandomSampler
 from optuna.study import StudyDirection
 from optuna.trial import FrozenTrial, TrialState
-from scipy.stats import qmc
 from threadpoolctl import threadpool_limits
 
 from porofilm.errors import InputError
 from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate
 from porofilm.optimize.maximize import maximize_mixed
-from porofilm.optimize.sampler import space_distributions
+from porofilm.optimize.sampler import BayesianSampler, SamplerSettings, space_distributions
 from porofilm.optimize.space import DesignSpace
 from porofilm.torch_threads import torch_threads as using_torch_threads
 from porofilm.validation import check_int_range
 
 Design = Mapping[str, int | float]
-INFEASIBLE_PENALTY = 1e6
-"""Subtracted from the log acquisition of a design that breaks a known constraint (several
-decades below any feasible candidate's, so that none is chosen while a feasible one exists)."""
-SOBOL_POOL = 1 << 14
-"""Length of the scrambled Sobol sequence from which the feasible start points are taken."""
 
 
 @dataclass(frozen=True)
@@ -118,10 +113,11 @@ class ParetoSampler(BaseSampler):
         self.settings = settings
         self.seed = int(seed)
         self.concurrency = check_int_range("concurrency", concurrency, 1, 1 << 20)
-        self.feasible = feasible if feasible is not None else (lambda design: True)
+        self.feasible = feasible
         self.torch_threads = None if torch_threads is None else check_int_range("torch_threads", torch_threads, 1, 4096)
         self.gp_settings = GPSettings(noisy=settings.noisy, fit_restarts=settings.fit_restarts)
-        self._sobol_units: np.ndarray | None = None
+        # the Sobol start and the feasibility of candidates, as the single-objective samplers have them
+        self._start = BayesianSampler(space, SamplerSettings(n_init=settings.n_init), self.seed, feasible=feasible)
 
     # -- the Optuna protocol -----------------------------------------------------------
     def infer_relative_search_space(self, study: optuna.Study, trial: FrozenTrial) -> dict[str, BaseDistribution]:
@@ -164,14 +160,9 @@ class ParetoSampler(BaseSampler):
 
     # -- proposals ---------------------------------------------------------------------
     def sobol_design(self, index: int) -> dict[str, int | float]:
-        """The ``index``-th feasible point of the scrambled Sobol sequence seeded with the seed."""
-        if self._sobol_units is None:
-            points = qmc.Sobol(self.space.dim, scramble=True, seed=self.seed).random(SOBOL_POOL)
-            keep = [u for u in points if self.feasible(self.space.from_uniform(u))]
-            if not keep:
-                raise InputError("feasible", "every design", "must allow some design of the space")
-            self._sobol_units = np.array(keep)
-        return self.space.from_uniform(self._sobol_units[index % len(self._sobol_units)])
+        """The ``index``-th feasible point of the scrambled Sobol sequence seeded with the seed
+        (the single-objective samplers' start)."""
+        return self._start.sobol_point(index).design
 
     def propose(self, number: int, units: np.ndarray, values: np.ndarray, pending: np.ndarray | None = None,
                 signs: Sequence[float] | None = None) -> tuple[dict[str, int | float], str]:
@@ -223,22 +214,14 @@ class ParetoSampler(BaseSampler):
             X_pending=pending_x, prune_baseline=True,
         )
         space = self.space
-
-        def penalized(x: torch.Tensor) -> torch.Tensor:
-            value = acquisition(x)
-            allowed = torch.tensor([bool(self.feasible(space.from_unit(row))) for row in x[:, 0].detach().numpy()])
-            return torch.where(allowed, value, value - INFEASIBLE_PENALTY)
-
         bounds = torch.stack([torch.zeros(space.dim, dtype=DTYPE), torch.ones(space.dim, dtype=DTYPE)])
         x, _ = maximize_mixed(
-            penalized, bounds, space.integer_columns, torch.as_tensor(space.integer_grid_unit(), dtype=DTYPE),
+            acquisition, bounds, space.integer_columns, torch.as_tensor(space.integer_grid_unit(), dtype=DTYPE),
             raw_samples=self.settings.raw_samples, n_restarts=self.settings.n_restarts,
             seed=self.seed * 100_003 + number, exclude=pending_x,
+            feasible=None if self.feasible is None else self._start.feasible_points,
         )
-        design = space.from_unit(x.numpy())
-        if not self.feasible(design):  # the search left the feasible set: the next feasible Sobol point
-            design = self.sobol_design(number)
-        return design
+        return space.from_unit(x.numpy())
 
 
 def hypervolume(values: np.ndarray, reference_point: Sequence[float], directions: Sequence[str]) -> float:
