@@ -39,7 +39,7 @@ from threadpoolctl import threadpool_limits
 from porofilm.errors import InputError
 from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate
 from porofilm.optimize.maximize import maximize_mixed
-from porofilm.optimize.sampler import BayesianSampler, SamplerSettings, space_distributions
+from porofilm.optimize.sampler import BayesianSampler, SamplerSettings, set_trial_user_attr, space_distributions
 from porofilm.optimize.space import DesignSpace
 from porofilm.torch_threads import torch_threads as using_torch_threads
 from porofilm.validation import check_int_range
@@ -77,10 +77,6 @@ class ParetoSettings:
             point = tuple(self.reference_point)
             if len(point) < 2 or not all(isinstance(v, int | float) and math.isfinite(v) for v in point):
                 raise InputError("reference_point", self.reference_point, "must be two or more finite numbers")
-
-
-def _set_user_attr(study: optuna.Study, trial: FrozenTrial, key: str, value: object) -> None:
-    study._storage.set_trial_user_attr(trial._trial_id, key, value)
 
 
 class ParetoSampler(BaseSampler):
@@ -132,7 +128,7 @@ class ParetoSampler(BaseSampler):
         units, values, pending = self.history(study, trial.number)
         signs = tuple(-1.0 if d == StudyDirection.MINIMIZE else 1.0 for d in study.directions)
         design, phase = self.propose(trial.number, units, values, pending, signs)
-        _set_user_attr(study, trial, "phase", phase)
+        set_trial_user_attr(study, trial, "phase", phase)
         return design
 
     def sample_independent(self, study, trial, param_name, param_distribution):

@@ -157,7 +157,8 @@ def _space_of(distributions: Mapping[str, BaseDistribution]) -> DesignSpace | No
     return DesignSpace(tuple(params)) if params else None
 
 
-def _set_user_attr(study: optuna.Study, trial: FrozenTrial, key: str, value: object) -> None:
+def set_trial_user_attr(study: optuna.Study, trial: FrozenTrial, key: str, value: object) -> None:
+    """Record a user attr on the trial a sampler is proposing for."""
     # Optuna gives a sampler only the FrozenTrial; its own samplers record per-trial state
     # through the storage in the same way.
     study._storage.set_trial_user_attr(trial._trial_id, key, value)
@@ -253,9 +254,9 @@ class _DesignSampler(BaseSampler):
         sampler = self._for(space)
         units, values, pending = sampler.history(study, trial.number)
         proposal = sampler.propose(trial.number, units, values, pending)
-        _set_user_attr(study, trial, "phase", proposal.phase)
+        set_trial_user_attr(study, trial, "phase", proposal.phase)
         for name, value in sampler.relaxed_values(proposal).items():
-            _set_user_attr(study, trial, RELAXED_PREFIX + name, value)
+            set_trial_user_attr(study, trial, RELAXED_PREFIX + name, value)
         return proposal.design
 
     def sample_independent(
