@@ -77,8 +77,10 @@ def test_membrane_matches_nufeb_to_step_5000():
 @pytest.mark.validation
 @pytest.mark.parametrize("design", [
     "membrane", "lattice", "unconfined",
+    # not strict: the lead sits at the edge of the slack, so round-off changes of the kernels
+    # move this check from failing to passing and back
     pytest.param("spheres", marks=pytest.mark.xfail(
-        strict=True, reason="the sphere packing's front runs 3-4 um ahead of NUFEB's at step 15000 "
+        strict=False, reason="the sphere packing's front runs 3-4 um ahead of NUFEB's at step 15000 "
         "(docs/reproduction.md section 2)")),
 ])
 def test_scaffold_runs_match_nufeb_over_three_seeds(design):
