@@ -16,7 +16,9 @@ itself), the median regret in particles after 10, 20 and 40 evaluations (seed me
 best observed design below the best design's), and how many of the
 40 evaluations went to designs whose scaffold blocks every cell (``blocks_cell``: 0 without
 a run). ``porofilm-feasible`` is porofilm told which designs are blocked
-(``feasible=``): it never proposes them, its Sobol start included.
+(``feasible=``): it never proposes them, its Sobol start included. ``--variant NAME=JSON``
+adds a porofilm method with changed settings (as in bench_bo_suite.py), told which designs
+are blocked when the JSON has ``"feasible": true``.
 
     python benchmarks/bench_bo_real.py --seeds 10 --record docs/results/bo-real-objective/runs.jsonl
 """
@@ -152,7 +154,7 @@ def print_table(records: dict, problem: TableProblem) -> None:
           f"(seeds per design {sorted(seeds)}), {sum(problem.runs['blocked'].values())} of 135 designs blocked")
     print(f"  {'method':<18}{'evals to best [IQR]':>22}{'reached':>9}" + "".join(f"{'regret@' + str(c):>11}" for c in CHECKPOINTS)
           + f"{'blocked evals':>15}{'s/sugg':>8}")
-    for method in [m for m in METHODS if m in result]:
+    for method in [m for m in METHODS if m in result] + sorted(set(result) - set(METHODS)):
         row = result[method]
         print(f"  {method:<18}{row['evals_to_best_median']:>9.1f} [{row['evals_to_best_q25']:4.1f}, {row['evals_to_best_q75']:4.1f}]"
               f"{row['reached']:>5d}/{row['seeds']:<3d}" + "".join(f"{row['regret'].get(c, math.nan):11.1f}" for c in CHECKPOINTS)
@@ -195,6 +197,7 @@ def main() -> None:
     parser.add_argument("--evals", type=int, default=40)
     parser.add_argument("--n-init", type=int, default=10)
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    parser.add_argument("--variant", action="append", default=[], help="NAME=JSON: a porofilm method with changed settings")
     parser.add_argument("--record", default=None)
     parser.add_argument("--table-only", action="store_true")
     parser.add_argument("--summary", default=None, help="JSON file for the summary (docs/results/render.py reads it)")
@@ -231,6 +234,11 @@ def main() -> None:
         runners["porofilm"] = run_porofilm
     if "porofilm-feasible" in args.methods:
         runners["porofilm-feasible"] = lambda p, s, i, e: run_porofilm(p, s, i, e, feasible=p.feasible)
+    for spec in args.variant:
+        name, _, text = spec.partition("=")
+        settings = json.loads(text)
+        told = settings.pop("feasible", False)
+        runners[name] = lambda p, s, i, e, v=settings, t=told: run_porofilm(p, s, i, e, v, feasible=p.feasible if t else None)
     with torch_threads(1):
         for seed in range(args.seeds):
             for method, run in runners.items():

@@ -284,7 +284,7 @@ def main() -> None:
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--evals", type=int, default=40)
     parser.add_argument("--n-init", type=int, default=10)
-    parser.add_argument("--methods", nargs="+", default=[DEFAULT, *PEERS])
+    parser.add_argument("--methods", nargs="*", default=[DEFAULT, *PEERS], help="none: only the --variant methods")
     parser.add_argument("--variant", action="append", default=[], help="NAME=JSON: a porofilm method with changed settings")
     parser.add_argument("--record", default=None)
     parser.add_argument("--table-only", action="store_true")

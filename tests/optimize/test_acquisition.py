@@ -64,7 +64,7 @@ def test_pending_points_give_parallel_workers_different_designs():
     units = rng.random((12, 2))
     units[:, 0] = np.round(units[:, 0] * 14) / 14
     values = -((units[:, 0] - 0.5) ** 2) - (units[:, 1] - 0.4) ** 2
-    for acquisition in ("logei", "ei", "ucb", "paper-ei"):
+    for acquisition in ("logei", "ei", "ucb", "lognei", "paper-ei"):
         sampler = make_sampler(space, SamplerSettings(acquisition=acquisition, n_init=4), seed=0)
         first = sampler.propose(12, units, values)
         second = sampler.propose(13, units, values, pending_units=first.unit[None, :])
@@ -72,6 +72,27 @@ def test_pending_points_give_parallel_workers_different_designs():
         designs = {tuple(p.design.values()) for p in (first, second, third)}
         assert len(designs) == 3, acquisition
         assert first.phase == "bo"
+
+
+def test_noisy_ei_never_scores_an_evaluated_design_above_a_new_one():
+    """On a grid of 15 x 9 designs with noisy values, lognei gives every evaluated design a
+    lower score than its proposal, which is a design not yet evaluated."""
+    space = DesignSpace((IntParam("n", 1, 15), IntParam("k", 0, 8)))
+    rng = np.random.default_rng(2)
+    grid = np.array([(n, k) for n in range(15) for k in range(9)], dtype=float) / (14.0, 8.0)
+    units = grid[rng.choice(len(grid), 25, replace=False)]
+    values = np.exp(-8 * ((units[:, 0] - 0.6) ** 2 + (units[:, 1] - 0.7) ** 2)) + rng.normal(0, 0.3, len(units))
+    sampler = make_sampler(space, SamplerSettings(acquisition="lognei", n_init=4, noisy=True), seed=0)
+    proposal = sampler.propose(25, units, values)
+    evaluated = {tuple(space.from_unit(u).values()) for u in units}
+    assert tuple(proposal.design.values()) not in evaluated
+    model = sampler.fit(units, values, 25)
+    train_x = torch.as_tensor(units, dtype=DT)
+    acquisition = make_acquisition(model, AcquisitionSettings("lognei"), 0.0, baseline=train_x)
+    with torch.no_grad():
+        at_evaluated = acquisition(train_x.unsqueeze(-2))
+        at_proposal = acquisition(torch.as_tensor(proposal.unit, dtype=DT).reshape(1, 1, -1))
+    assert float(at_evaluated.max()) < float(at_proposal)
 
 
 def test_paper_recipe_floors_a_continuous_integer():

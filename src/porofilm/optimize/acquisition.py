@@ -8,6 +8,12 @@ units, maximization):
 - ``logei``: log EI(x), computed stably far into the tail where EI underflows
   (Ament et al. 2023, "Unexpected improvements to expected improvement"); same xi.
 - ``ucb``: UCB(x) = mu + kappa s (Srinivas et al. 2010). BoTorch writes it with beta = kappa^2.
+- ``lognei``: log noisy EI (Letham et al. 2019, "Constrained Bayesian optimization with noisy
+  experiments"; log form of Ament et al. 2023): the improvement of f(x) over the best of f at
+  the evaluated designs, both drawn jointly from the posterior, averaged over quasi-Monte-Carlo
+  draws. No fixed f* is plugged in: a noisy incumbent's own uncertainty counts, and a design
+  already evaluated scores no improvement over itself, so a noisy study does not spend its
+  budget re-evaluating one design.
 
 With evaluations still running (pending points X_p, shape (p, d)) the Monte-Carlo forms
 qEI, qLogEI and qUCB score x jointly with X_p (Wilson et al. 2018), so a point already
@@ -27,6 +33,7 @@ from botorch.acquisition import (
     UpperConfidenceBound,
     qExpectedImprovement,
     qLogExpectedImprovement,
+    qLogNoisyExpectedImprovement,
     qUpperConfidenceBound,
 )
 from botorch.exceptions.warnings import NumericsWarning
@@ -35,14 +42,15 @@ from botorch.sampling import SobolQMCNormalSampler
 
 from porofilm.validation import check_choice, check_int_range, check_non_negative
 
-ACQUISITION_KINDS = ("logei", "ei", "ucb")
+ACQUISITION_KINDS = ("logei", "ei", "ucb", "lognei")
 
 
 @dataclass(frozen=True)
 class AcquisitionSettings:
-    """kind: logei, ei or ucb; xi: EI margin in objective units; kappa: UCB multiplier of s.
+    """kind: logei, ei, ucb or lognei; xi: EI margin in objective units; kappa: UCB multiplier of s.
 
-    mc_samples: quasi-Monte-Carlo samples of the joint posterior when points are pending.
+    mc_samples: quasi-Monte-Carlo samples of the joint posterior when points are pending (and
+        always for lognei).
     """
 
     kind: str = "logei"
@@ -63,12 +71,21 @@ def make_acquisition(
     best_f: float,
     pending: torch.Tensor | None = None,
     seed: int = 0,
+    baseline: torch.Tensor | None = None,
 ) -> AcquisitionFunction:
     """The acquisition to maximize over x (shape (b, 1, d) -> (b,)).
 
-    best_f: the incumbent f* in objective units (maximization).
+    best_f: the incumbent f* in objective units (maximization; unused by lognei).
     pending: designs being evaluated, shape (p, d) in model coordinates, or None.
+    baseline: the evaluated designs, shape (n, d) in model coordinates (lognei only).
     """
+    if settings.kind == "lognei":
+        if baseline is None:
+            raise ValueError("lognei needs the evaluated designs as its baseline")
+        sampler = SobolQMCNormalSampler(sample_shape=torch.Size([settings.mc_samples]), seed=seed)
+        return qLogNoisyExpectedImprovement(
+            model, X_baseline=baseline, sampler=sampler, X_pending=pending, prune_baseline=True, cache_root=True
+        )
     threshold = torch.tensor(float(best_f) + settings.xi, dtype=torch.float64)
     if pending is None or pending.numel() == 0:
         if settings.kind == "logei":

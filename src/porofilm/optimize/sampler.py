@@ -69,7 +69,7 @@ from porofilm.optimize.space import DesignSpace, FloatParam, IntParam
 from porofilm.torch_threads import torch_threads as using_torch_threads
 from porofilm.validation import check_choice, check_int_range, check_non_negative
 
-ACQUISITIONS = ("logei", "ei", "ucb", "paper-ei", "paper-ucb")
+ACQUISITIONS = ("logei", "ei", "ucb", "lognei", "paper-ei", "paper-ucb")
 RELAXED_PREFIX = "relaxed_"
 FeasibleDesign = Callable[[Mapping[str, int | float]], bool]
 """design -> False where the design must not be proposed (its value is known without a run)."""
@@ -80,7 +80,7 @@ _SOBOL_SEARCH_LIMIT = 1 << 12
 class SamplerSettings:
     """How designs are chosen.
 
-    acquisition: logei (default), ei, ucb, paper-ei or paper-ucb (the seed recipe).
+    acquisition: logei (default), ei, ucb, lognei (noisy EI), paper-ei or paper-ucb (the seed recipe).
     n_init: size of the scrambled Sobol initial design.
     xi: EI margin in objective units; kappa: UCB multiplier of the posterior std.
     raw_samples: quasi-random continuous points scored in all, spread over the integer
@@ -372,7 +372,7 @@ class _DesignSampler(BaseSampler):
         pending = None
         if pending_units is not None and len(pending_units):
             pending = torch.as_tensor(np.asarray(pending_units), dtype=DTYPE) * scale
-        acquisition = make_acquisition(model, self.acq_settings, best_f, pending, seed=self.seed + number)
+        acquisition = make_acquisition(model, self.acq_settings, best_f, pending, seed=self.seed + number, baseline=train_x)
         bounds = torch.stack([torch.zeros_like(scale), scale])
         x, _ = maximize_mixed(
             acquisition,
