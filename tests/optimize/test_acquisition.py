@@ -122,3 +122,27 @@ def test_search_around_incumbents_finds_a_narrow_peak_the_raw_samples_miss():
     assert blind_value < 0.5  # the check is not vacuous
     assert value == pytest.approx(1.0 + 1e-3 * float(peak[0]), abs=1e-6)
     torch.testing.assert_close(x, peak, atol=1e-5, rtol=0)
+
+
+def test_noisy_ei_agrees_with_botorchs_monte_carlo_form():
+    """Conditioning on draws at the incumbents (porofilm) and drawing candidate and incumbents
+    jointly (BoTorch's qLogNoisyExpectedImprovement) estimate the same NEI in objective units."""
+    from botorch.acquisition import qLogNoisyExpectedImprovement
+    from botorch.sampling import SobolQMCNormalSampler
+
+    space = DesignSpace((IntParam("n", 1, 15), FloatParam("y", 0.0, 1.0)))
+    rng = np.random.default_rng(4)
+    units = rng.random((30, 2))
+    units[:, 0] = np.round(units[:, 0] * 14) / 14
+    values = 300 - 200 * (units[:, 0] - 0.6) ** 2 + 50 * units[:, 1] + rng.normal(0, 20, 30)
+    model = make_sampler(space, SamplerSettings(n_init=4), seed=0).fit(units, values, 30)
+    train_x = torch.as_tensor(units, dtype=DT)
+    ours = make_acquisition(model, AcquisitionSettings("lognei", mc_samples=16384), 0.0, baseline=train_x, seed=1)
+    theirs = qLogNoisyExpectedImprovement(model, X_baseline=train_x, prune_baseline=False, tau_max=1e-4,
+                                          tau_relu=1e-8, sampler=SobolQMCNormalSampler(torch.Size([65536]), seed=1))
+    candidates = torch.as_tensor(rng.random((40, 1, 2)), dtype=DT)
+    with torch.no_grad():
+        a, b = ours(candidates), theirs(candidates)
+    away_from_the_tail = b > b.max() - 3.0  # further out both are rare-event estimates
+    assert int(away_from_the_tail.sum()) >= 5
+    assert torch.allclose(a[away_from_the_tail], b[away_from_the_tail], atol=0.12)

@@ -8,12 +8,10 @@ units, maximization):
 - ``logei``: log EI(x), computed stably far into the tail where EI underflows
   (Ament et al. 2023, "Unexpected improvements to expected improvement"); same xi.
 - ``ucb``: UCB(x) = mu + kappa s (Srinivas et al. 2010). BoTorch writes it with beta = kappa^2.
-- ``lognei``: log noisy EI (Letham et al. 2019, "Constrained Bayesian optimization with noisy
-  experiments"; log form of Ament et al. 2023): the improvement of f(x) over the best of f at
-  the evaluated designs, both drawn jointly from the posterior, averaged over quasi-Monte-Carlo
-  draws. No fixed f* is plugged in: a noisy incumbent's own uncertainty counts, and a design
-  already evaluated scores no improvement over itself, so a noisy study does not spend its
-  budget re-evaluating one design.
+- ``lognei``: log noisy EI (Letham et al. 2019; :mod:`porofilm.optimize.noisy_improvement`):
+  the improvement of f(x) over the best latent value at the evaluated designs, both uncertain.
+  No f* is plugged in (xi is unused): a noisy incumbent's own uncertainty counts, and a design
+  already evaluated scores no improvement over itself. Pending points join its conditioning set.
 
 With evaluations still running (pending points X_p, shape (p, d)) the Monte-Carlo forms
 qEI, qLogEI and qUCB score x jointly with X_p (Wilson et al. 2018), so a point already
@@ -33,13 +31,13 @@ from botorch.acquisition import (
     UpperConfidenceBound,
     qExpectedImprovement,
     qLogExpectedImprovement,
-    qLogNoisyExpectedImprovement,
     qUpperConfidenceBound,
 )
 from botorch.exceptions.warnings import NumericsWarning
 from botorch.models.model import Model
 from botorch.sampling import SobolQMCNormalSampler
 
+from porofilm.optimize.noisy_improvement import LogNoisyExpectedImprovement
 from porofilm.validation import check_choice, check_int_range, check_non_negative
 
 ACQUISITION_KINDS = ("logei", "ei", "ucb", "lognei")
@@ -82,10 +80,7 @@ def make_acquisition(
     if settings.kind == "lognei":
         if baseline is None:
             raise ValueError("lognei needs the evaluated designs as its baseline")
-        sampler = SobolQMCNormalSampler(sample_shape=torch.Size([settings.mc_samples]), seed=seed)
-        return qLogNoisyExpectedImprovement(
-            model, X_baseline=baseline, sampler=sampler, X_pending=pending, prune_baseline=True, cache_root=True
-        )
+        return LogNoisyExpectedImprovement(model, baseline, pending, samples=settings.mc_samples, seed=seed)
     threshold = torch.tensor(float(best_f) + settings.xi, dtype=torch.float64)
     if pending is None or pending.numel() == 0:
         if settings.kind == "logei":
