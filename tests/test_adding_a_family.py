@@ -39,8 +39,8 @@ def test_simulate_optimize_and_report_take_a_registered_family(tmp_path, monkeyp
     code, captured = run_cli(monkeypatch, capsys, "optimize", "--family", "square-holes", "--budget", "3",
                            "--n-init", "2", "--workers", "1", "--quiet", "--out", studies)
     assert code == 0, captured.err
-    storage = f"sqlite:///{studies / 'square-holes-logei-seed0.db'}"
-    study = optuna.load_study(study_name="square-holes-logei-seed0", storage=storage)
+    storage = f"sqlite:///{studies / 'square-holes-lognei-seed0.db'}"
+    study = optuna.load_study(study_name="square-holes-lognei-seed0", storage=storage)
     trials = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     assert len(trials) == 3
     assert all(1 <= t.params["n_unit"] <= 4 and 0.2 <= t.params["d_bar"] <= 0.8 for t in trials)
@@ -49,5 +49,5 @@ def test_simulate_optimize_and_report_take_a_registered_family(tmp_path, monkeyp
     code, captured = run_cli(monkeypatch, capsys, "report", "--storage", storage, "--out", report)
     assert code == 0, captured.err
     stats = json.loads((report / "stats.json").read_text())
-    assert "square-holes-logei-seed0" in json.dumps(stats["studies"])
+    assert "square-holes-lognei-seed0" in json.dumps(stats["studies"])
     assert (report / "index.html").is_file()

@@ -324,7 +324,7 @@ def demo(out: Path, *, budget: int = 10, workers: int | None = None, threads: in
         check_int_range("steps", steps, 1, 10**9)
     workers = _check_workers(workers, None)
     plan = dataclasses.replace(
-        PLANS["quick"], studies=(StudyPlan("membrane", "logei", budget),), n_init=max(2, budget // 2),
+        PLANS["quick"], studies=(StudyPlan("membrane", "lognei", budget),), n_init=max(2, budget // 2),
         unconfined_replicates=1, optimum_replicates=0, control_sweeps=(),
         steps=steps if steps is not None else PLANS["quick"].steps,
         profile_step=min(PLANS["quick"].profile_step, steps or PLANS["quick"].profile_step),

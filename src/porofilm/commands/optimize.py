@@ -74,7 +74,8 @@ def optimize_command(
     objective: Annotated[
         str | None, typer.Option(help="Built-in benchmark objective instead of a family: branin, hartmann6, branin-mi, hartmann6-noisy.")
     ] = None,
-    acquisition: Annotated[str, typer.Option(help="logei, ei, ucb, paper-ei or paper-ucb.")] = "logei",
+    acquisition: Annotated[str | None, typer.Option(
+        help="lognei, logei, ei, ucb, paper-ei or paper-ucb (default: lognei for a family or a noisy objective, else logei).")] = None,
     budget: Annotated[int, typer.Option(help="Trials in the study (resuming counts those already there).")] = 40,
     workers: Annotated[int | None, typer.Option(help="Evaluations at once (default 1; on Dask, the cluster's threads).")] = None,
     dask_scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address, tcp://HOST:PORT.")] = None,
@@ -103,7 +104,8 @@ def optimize_command(
 
     if (family is None) == (objective is None):
         raise InputError("family/objective", (family, objective), "give exactly one of --family or --objective")
-    check_choice("acquisition", acquisition, ACQUISITIONS)
+    if acquisition is not None:
+        check_choice("acquisition", acquisition, ACQUISITIONS)
     check_int_range("budget", budget, 1, 10_000_000)
     if workers is not None:
         check_int_range("workers", workers, 1, 4096)
@@ -138,6 +140,7 @@ def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, 
     from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
     from porofilm.optimize.space import family_space
     from porofilm.optimize.study import optimize
+    from porofilm.optimize.sampler import default_acquisition
     from porofilm.optimize.benchmark_problems import BenchmarkObjective, objective_space
 
     if family is not None:
@@ -150,6 +153,7 @@ def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, 
         space = objective_space(objective)
         fn = BenchmarkObjective(objective)
         direction, kind, label, noisy = "minimize", "test", objective, fn.noisy
+    acquisition = acquisition or default_acquisition(noisy)
     name = study_name or f"{label}-{acquisition}-seed{seed}"
     if storage is None:
         out.mkdir(parents=True, exist_ok=True)

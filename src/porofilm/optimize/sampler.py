@@ -76,11 +76,23 @@ FeasibleDesign = Callable[[Mapping[str, int | float]], bool]
 _SOBOL_SEARCH_LIMIT = 1 << 12
 
 
+def default_acquisition(noisy: bool) -> str:
+    """lognei for a stochastic objective, logei for a deterministic one.
+
+    With noise, logei's plug-in incumbent (the best posterior mean) makes re-evaluating the
+    incumbent look as good as anything new, and a study can spend most of its budget on one
+    design; lognei scores no improvement of an evaluated design over itself. Without noise
+    the incumbent is known exactly and the two agree, logei at lower cost (docs/optimize.md).
+    """
+    return "lognei" if noisy else "logei"
+
+
 @dataclass(frozen=True)
 class SamplerSettings:
     """How designs are chosen.
 
-    acquisition: logei (default), ei, ucb, lognei (noisy EI), paper-ei or paper-ucb (the seed recipe).
+    acquisition: lognei (noisy EI), logei, ei, ucb, paper-ei or paper-ucb (the seed recipe);
+        None (default): :func:`default_acquisition` of ``noisy``.
     n_init: size of the scrambled Sobol initial design.
     xi: EI margin in objective units; kappa: UCB multiplier of the posterior std.
     raw_samples: quasi-random continuous points scored in all, spread over the integer
@@ -94,7 +106,7 @@ class SamplerSettings:
         fixed noise and f* is the best observed value.
     """
 
-    acquisition: str = "logei"
+    acquisition: str | None = None
     n_init: int = 10
     xi: float = 1e-4
     kappa: float = 2.0
@@ -105,6 +117,8 @@ class SamplerSettings:
     noisy: bool = True
 
     def __post_init__(self) -> None:
+        if self.acquisition is None:
+            object.__setattr__(self, "acquisition", default_acquisition(self.noisy))
         check_choice("acquisition", self.acquisition, ACQUISITIONS)
         check_int_range("n_init", self.n_init, 1, 100_000)
         check_non_negative("xi", self.xi)
@@ -197,7 +211,7 @@ class _DesignSampler(BaseSampler):
         if not isinstance(settings, SamplerSettings):
             raise InputError("settings", settings, "must be a SamplerSettings")
         if settings.paper != self._paper:
-            allowed = "paper-ei or paper-ucb" if self._paper else "logei, ei or ucb"
+            allowed = "paper-ei or paper-ucb" if self._paper else "lognei, logei, ei or ucb"
             raise InputError("acquisition", settings.acquisition, f"{type(self).__name__} takes {allowed}")
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
             raise InputError("seed", seed, "must be an integer >= 0")
@@ -430,7 +444,7 @@ class _DesignSampler(BaseSampler):
 
 
 class BayesianSampler(_DesignSampler):
-    """porofilm's GP sampler (acquisitions ``logei``, ``ei``, ``ucb``) as an Optuna sampler.
+    """porofilm's GP sampler (acquisitions ``lognei``, ``logei``, ``ei``, ``ucb``) as an Optuna sampler.
 
     An integer parameter sits on the grid u = (k - low) / (high - low) of the unit cube and its
     values are enumerated exactly when the acquisition is maximized. When noisy, f* is the

@@ -43,6 +43,7 @@ from porofilm.optimize.sampler import (
     BayesianSampler,
     SamplerSettings,
     SeedRecipeSampler,
+    default_acquisition,
     make_sampler,
     space_distributions,
 )
@@ -132,7 +133,7 @@ def optimize(
     objective: Objective,
     space: DesignSpace,
     budget: int,
-    acquisition: str = "logei",
+    acquisition: str | None = None,
     seed: int = 0,
     storage: str | None = None,
     workers: int = 1,
@@ -157,6 +158,7 @@ def optimize(
     workers: evaluations at once. With workers = 1 and no time limit the objective runs in
         this process; otherwise in local worker processes (the objective must be picklable),
         unless ``executor`` (e.g. a DaskExecutor) is given.
+    acquisition: one of ``ACQUISITIONS``; None: lognei when ``noisy``, else logei.
     direction: "maximize" (the paper's N_bio) or "minimize".
     noisy: the objective is stochastic; the reported best is the best posterior mean.
     timeout_s: an evaluation running longer becomes a FAIL trial.
@@ -167,6 +169,7 @@ def optimize(
         (:class:`porofilm.objective.FamilyObjective`: False where the pores block every cell).
     """
     check_int_range("budget", budget, 1, 10_000_000)
+    acquisition = acquisition or default_acquisition(noisy)
     check_choice("acquisition", acquisition, ACQUISITIONS)
     check_choice("direction", direction, DIRECTIONS)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
