@@ -221,11 +221,12 @@ def read_records(path: str | None, evals: int, n_init: int) -> dict:
 
 
 def runs_by_method(records: dict, problem: str) -> dict[str, list[dict]]:
-    """{method: its runs of ``problem``}, on the seeds that every method has run only, so
-    that all medians of a problem share their seeds."""
+    """{method: its runs of ``problem``}, on the seeds that porofilm's default and every peer
+    present have run, so that their medians share their seeds (a variant's runs count on
+    those seeds too, so its median may rest on fewer)."""
     runs = {(m, seed): r for (p, m, seed), r in records.items() if p == problem}
-    names = {m for m, _ in runs}
-    complete = {seed for _, seed in runs if all((m, seed) in runs for m in names)}
+    compared = {m for m, _ in runs} & {DEFAULT, *PEERS} or {m for m, _ in runs}
+    complete = {seed for _, seed in runs if all((m, seed) in runs for m in compared)}
     methods: dict[str, list[dict]] = {}
     for (m, seed), r in sorted(runs.items()):
         if seed in complete:

@@ -246,7 +246,8 @@ def bo_suite_table(half: str):
         gaps = {c: [] for c in BO_CHECKPOINTS}
         for name in problems:
             entry = summary[name]
-            for method in [m for m in BO_METHODS if m in entry["methods"]]:
+            variants = sorted(set(entry["methods"]) - set(BO_METHODS))
+            for method in [m for m in BO_METHODS if m in entry["methods"]] + variants:
                 row = entry["methods"][method]
                 cells = " | ".join(_iqr(row, c) for c in BO_CHECKPOINTS)
                 lines.append(f"| {name} | {method} | {cells} | {row['s_per_suggestion']:.2f} | {row['seeds']} |")
@@ -274,7 +275,8 @@ def bo_real_table() -> str:
              "| method | evaluations to the best design, median [IQR] | reached | regret @10 | @20 | @40 "
              "| blocked designs evaluated | s / suggestion |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for method in ("porofilm", "porofilm-feasible", *BO_METHODS[1:]):
+    shown = ("porofilm", "porofilm-feasible", *BO_METHODS[1:])
+    for method in [*shown, *sorted(set(summary["methods"]) - set(shown))]:
         row = summary["methods"].get(method)
         if row is None:
             continue
