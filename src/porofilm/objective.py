@@ -15,6 +15,48 @@ from porofilm.scenario import Scenario, load_scenario
 
 
 @dataclass(frozen=True)
+class Quantity:
+    """A named number of an evaluated design that a study may optimize or constrain.
+
+    known_before_run: computed from the geometry alone (no simulation); direction: what a
+    study does with it unless told otherwise ("maximize" or "minimize"); meaning: one line,
+    with the unit.
+    """
+
+    name: str
+    known_before_run: bool
+    direction: str
+    meaning: str
+
+
+QUANTITIES = {q.name: q for q in (
+    Quantity("n_bio", False, "maximize", "particles in the objective region at the end of the run (count)"),
+    Quantity("n_het", False, "maximize", "HET cells at the end of the run (count)"),
+    Quantity("n_eps", False, "maximize", "EPS particles at the end of the run (count)"),
+    Quantity("solid_fraction", True, "minimize", "solid volume / material-region volume (material used)"),
+    Quantity("solid_fraction_box", True, "minimize", "solid volume / box volume"),
+    Quantity("porosity", True, "maximize", "1 - solid_fraction"),
+    Quantity("wetted_area_m2", True, "maximize", "solid-fluid interface area (m^2)"),
+    Quantity("throat_diameter_m", True, "maximize", "largest sphere that crosses the material (m)"),
+    Quantity("min_feature_m", True, "maximize", "thinnest solid part, what a printer must resolve (m)"),
+)}
+"""The quantities a family objective reports (:attr:`EvaluationResult.quantities`), by name."""
+
+
+def geometry_quantities(metrics) -> dict[str, float]:
+    """The quantities known before a run, from a scaffold's
+    :class:`~porofilm.geometry.base.ScaffoldMetrics`."""
+    return {
+        "solid_fraction": metrics.solid_fraction_material,
+        "solid_fraction_box": metrics.solid_fraction_box,
+        "porosity": metrics.porosity,
+        "wetted_area_m2": metrics.wetted_area_m2,
+        "throat_diameter_m": metrics.throat_diameter_m,
+        "min_feature_m": metrics.min_feature_m,
+    }
+
+
+@dataclass(frozen=True)
 class FamilyObjective:
     """Picklable objective ``(params, seed) -> EvaluationResult`` for one scaffold family.
 
@@ -22,9 +64,11 @@ class FamilyObjective:
     ``out_root/<family>_n<N>_d<D>_s<seed>`` (prefixed by the base scenario's name when that is not
     a family's own, e.g. ``quick-membrane_...``); a finished run there is read back and an interrupted
     one resumed, so re-evaluating a design never repeats work. value = N_bio, the number of
-    particles whose centre lies in the objective region at the end. A design whose pores are
+    particles whose centre lies in the objective region at the end; quantities: the run's
+    counts and the geometry's measures (:data:`QUANTITIES`). A design whose pores are
     narrower than any cell (:func:`blocked_design`) is 0 without a run: info then holds
-    ``blocked: True`` and the throat diameter in m, and no run directory.
+    ``blocked: True`` and the throat diameter in m, quantities N_bio = 0 and the geometry, and
+    there is no run directory.
 
     It carries its family's registry entry, so that a worker process evaluating it knows a
     family registered outside porofilm (unpickling the entry imports the module of its class).
@@ -49,11 +93,17 @@ class FamilyObjective:
         register_family(self.entry)
         return not blocked_design(self.base, self.family, params)
 
+    def known_quantities(self, params: Mapping[str, float]) -> dict[str, float]:
+        """The quantities known without a run (:data:`QUANTITIES`, the geometry's measures)."""
+        register_family(self.entry)
+        return geometry_quantities(_scaffold(self.base, self.family, params).metrics())
+
     def __call__(self, params: Mapping[str, float], seed: int) -> EvaluationResult:
         register_family(self.entry)
+        geometry = self.known_quantities(params)
         if blocked_design(self.base, self.family, params):
-            return EvaluationResult(value=0.0, info={"blocked": True, "throat_diameter_m": _throat_m(
-                self.base, self.family, params)})
+            return EvaluationResult(value=0.0, info={"blocked": True, "throat_diameter_m": geometry["throat_diameter_m"]},
+                                    quantities={**geometry, "n_bio": 0})
         scenario = with_overrides(
             self.base, seed=int(seed), family=self.family, n_unit=int(params["n_unit"]), d_bar=float(params["d_bar"])
         )
@@ -69,6 +119,7 @@ class FamilyObjective:
                 "steps": summary.steps,
                 "sim_wall_s": round(time.perf_counter() - started, 3),
             },
+            quantities={**geometry, "n_bio": summary.n_bio, "n_het": summary.n_het, "n_eps": summary.n_eps},
         )
 
 
@@ -76,10 +127,6 @@ def _scaffold(base: Scenario, family: str, params: Mapping[str, float]):
     from porofilm.sim.scaffold_build import scaffold_for
 
     return scaffold_for(with_overrides(base, family=family, n_unit=int(params["n_unit"]), d_bar=float(params["d_bar"])))
-
-
-def _throat_m(base: Scenario, family: str, params: Mapping[str, float]) -> float:
-    return float(_scaffold(base, family, params).metrics().throat_diameter_m)
 
 
 def blocked_design(base: Scenario, family: str, params: Mapping[str, float]) -> bool:

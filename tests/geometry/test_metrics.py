@@ -112,3 +112,16 @@ def test_solid_mask_is_the_sign_at_cell_centres():
     assert mask.shape == (50, 50, 50)
     assert mask.mean() == pytest.approx(sc.metrics().solid_fraction_box, abs=0.02)
     assert not mask[:, :, :12].any() and not mask[:, :, 38:].any()
+
+
+@pytest.mark.parametrize("name, n_unit, d_bar, centre", [
+    ("membrane", 4, 0.6, (1.0, 0.5)),  # the wall between two holes, on the line joining their axes
+    ("lattice", 4, 0.4, (1.0, 1.0)),  # a vertical strut, on its axis at a cell corner
+    ("spheres", 4, 0.8, (0.5, 0.5)),  # a whole ball, at its centre
+    ("spheres", 4, 1.2, (1.0, 0.5)),  # the neck where two balls meet, at its centre
+])
+def test_the_thinnest_feature_is_twice_the_depth_inside_it(name, n_unit, d_bar, centre):
+    sc = make_scaffold(name, n_unit, d_bar)
+    a = sc.box_m[0] / n_unit
+    depth = -float(sc.sdf(np.array([[centre[0] * a, centre[1] * a, sc.z_mid_m]]))[0])
+    assert sc.metrics().min_feature_m == pytest.approx(2.0 * depth, rel=1e-9)

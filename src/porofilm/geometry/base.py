@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -62,6 +64,9 @@ class ScaffoldMetrics:
     throat_diameter_m: diameter of the largest sphere that can cross the material region
         from below to above (m); 0 when the pores are closed.
     method: "closed form" or how the numbers were estimated.
+    min_feature_m: the thinnest solid part a printer must make (m): the wall between holes,
+        a strut, a ball or the neck where two balls meet; nan where not known (voxel and mesh
+        scaffolds).
     """
 
     solid_fraction_material: float
@@ -70,6 +75,7 @@ class ScaffoldMetrics:
     wetted_area_m2: float
     throat_diameter_m: float
     method: str
+    min_feature_m: float = math.nan
 
     def as_dict(self) -> dict:
         return {
@@ -78,6 +84,7 @@ class ScaffoldMetrics:
             "porosity": self.porosity,
             "wetted_area_m2": self.wetted_area_m2,
             "throat_diameter_m": self.throat_diameter_m,
+            "min_feature_m": self.min_feature_m,
             "method": self.method,
         }
 

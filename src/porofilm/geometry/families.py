@@ -79,7 +79,7 @@ class _Family(Scaffold):
             "material_z_m": self.material_z_m,
         }
 
-    def _metrics_from(self, solid_volume: float, area: float, throat: float) -> ScaffoldMetrics:
+    def _metrics_from(self, solid_volume: float, area: float, throat: float, min_feature: float) -> ScaffoldMetrics:
         lx, ly, lz = self.box_m
         material = lx * ly * self.thickness_m
         return ScaffoldMetrics(
@@ -89,6 +89,7 @@ class _Family(Scaffold):
             wetted_area_m2=area,
             throat_diameter_m=max(throat, 0.0),
             method="closed form",
+            min_feature_m=min_feature,
         )
 
     def _clip_faces(self) -> tuple[bool, bool]:
@@ -142,13 +143,14 @@ class Membrane(_Family):
         return {"hole_radius_m": self.hole_radius_m, "solid_width_m": 0.5 * self.a_m - self.hole_radius_m}
 
     def metrics(self) -> ScaffoldMetrics:
-        """Closed forms: V = T (L_x L_y - N^2 pi R^2); area = N^2 2 pi R T + faces; throat D a."""
+        """Closed forms: V = T (L_x L_y - N^2 pi R^2); area = N^2 2 pi R T + faces; throat D a;
+        thinnest wall, between neighbouring holes, a (1 - D)."""
         lx, ly, _ = self.box_m
         r = self.hole_radius_m
         t = self.thickness_m
         face = lx * ly - self.n_unit**2 * math.pi * r * r
         area = self.n_unit**2 * 2.0 * math.pi * r * t + face * sum(self._clip_faces())
-        return self._metrics_from(face * t, area, 2.0 * r)
+        return self._metrics_from(face * t, area, 2.0 * r, self.a_m - 2.0 * r)
 
 
 @dataclass(frozen=True)
@@ -213,7 +215,8 @@ class Lattice(_Family):
         side walls integrate these over the material region; each change between them adds a
         horizontal face 4 l (a - 2 l); the clipping faces add their cross-sections.
         Throat: 2 l, the width of the vertical channels; 2 sqrt(2) l when the region lies
-        entirely within |w| < l (no horizontal struts, cross-shaped pores).
+        entirely within |w| < l (no horizontal struts, cross-shaped pores). Thinnest part: a
+        strut, a - 2 l wide.
         """
         a = self.a_m
         hw = self.channel_half_width_m
@@ -237,7 +240,7 @@ class Lattice(_Family):
                 inner = abs(self._layer_offsets(np.array([z]))[0]) < hw
                 area += area_in if inner else area_out
         throat = 2.0 * hw if length_out > eps else 2.0 * math.sqrt(2.0) * hw
-        return self._metrics_from(cells * volume, cells * area, throat)
+        return self._metrics_from(cells * volume, cells * area, throat, a - 2.0 * hw)
 
 
 @dataclass(frozen=True)
@@ -293,6 +296,8 @@ class Spherepacking(_Family):
         2 pi - 8 acos(a / (2 r)). Throat: the widest path crosses each layer's mid-plane at
         the centre of a square of four balls, at a / sqrt(2) from their centres, so a sphere
         of diameter a (sqrt(2) - D) passes and no larger one does (0 for D >= sqrt(2)).
+        Thinnest part: a ball, D a across, or for D > 1 the neck where two balls meet,
+        a sqrt(D^2 - 1) across.
         """
         a = self.a_m
         r_ball = self.sphere_radius_m
@@ -333,7 +338,8 @@ class Spherepacking(_Family):
                 area += section(z)
         cells = self.n_unit**2
         throat = a * (math.sqrt(2.0) - self.d_bar)
-        return self._metrics_from(cells * volume, cells * area, throat)
+        neck = a * math.sqrt(self.d_bar**2 - 1.0) if self.d_bar > 1.0 else math.inf
+        return self._metrics_from(cells * volume, cells * area, throat, min(self.d_bar * a, neck))
 
 
 def make_scaffold(

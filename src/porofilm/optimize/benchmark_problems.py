@@ -9,6 +9,9 @@
   Its minimum, 10 (1 - 1/(8 pi)) cos(3) + 10 = 0.494, lies at n_unit = 3 and n_unit = 9.
 - ``hartmann6-noisy``: Hartmann6 plus Gaussian noise of standard deviation 0.15 drawn from
   the evaluation's seed.
+- ``branin-currin``: two objectives on [0, 1]^2 for studies of several objectives
+  (:data:`SEVERAL_OBJECTIVES`), both minimized: ``branin``, Branin-Hoo at (15 x0 - 5, 15 x1),
+  and ``currin``, Currin's exponential function (Currin et al. 1991); its value is branin.
 
 Every objective follows the protocol of :mod:`porofilm.evaluation` and is picklable.
 """
@@ -21,10 +24,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from porofilm.evaluation import EvaluationResult
 from porofilm.optimize.space import DesignSpace, FloatParam, IntParam
 from porofilm.validation import check_choice
 
 BENCHMARK_OBJECTIVES = ("branin", "hartmann6", "branin-mi", "hartmann6-noisy")
+SEVERAL_OBJECTIVES = {"branin-currin": ("branin", "currin")}
+"""Benchmarks of several objectives: name -> the quantities each evaluation gives."""
+ALL_BENCHMARKS = BENCHMARK_OBJECTIVES + tuple(SEVERAL_OBJECTIVES)
 HARTMANN6_NOISE_STD = 0.15
 
 _HARTMANN_ALPHA = np.array([1.0, 1.2, 3.0, 3.2])
@@ -59,6 +66,12 @@ def hartmann6(x: np.ndarray) -> np.ndarray | float:
     return -np.sum(_HARTMANN_ALPHA * np.exp(-inner), axis=-1)
 
 
+def currin(x0: float, x1: float) -> float:
+    """Currin's exponential function on [0, 1]^2 (1 at x1 = 0)."""
+    decay = 1.0 - math.exp(-0.5 / x1) if x1 > 0 else 1.0
+    return decay * (2300 * x0**3 + 1900 * x0**2 + 2092 * x0 + 60) / (100 * x0**3 + 500 * x0**2 + 4 * x0 + 20)
+
+
 BRANIN_MINIMUM = 0.397887357729739
 HARTMANN6_MINIMUM = -3.322368011391339
 BRANIN_MI_MINIMUM = 10 * (1 - 1 / (8 * math.pi)) * math.cos(3.0) + 10
@@ -66,7 +79,9 @@ BRANIN_MI_MINIMUM = 10 * (1 - 1 / (8 * math.pi)) * math.cos(3.0) + 10
 
 def objective_space(name: str) -> DesignSpace:
     """The design space of a built-in benchmark objective."""
-    check_choice("objective", name, BENCHMARK_OBJECTIVES)
+    check_choice("objective", name, ALL_BENCHMARKS)
+    if name == "branin-currin":
+        return DesignSpace((FloatParam("x0", 0.0, 1.0), FloatParam("x1", 0.0, 1.0)))
     if name == "branin":
         return DesignSpace((FloatParam("x0", -5.0, 10.0), FloatParam("x1", 0.0, 15.0)))
     if name == "branin-mi":
@@ -94,20 +109,25 @@ class BenchmarkObjective:
     name: str
 
     def __post_init__(self) -> None:
-        check_choice("objective", self.name, BENCHMARK_OBJECTIVES)
+        check_choice("objective", self.name, ALL_BENCHMARKS)
 
     @property
     def noisy(self) -> bool:
         return self.name == "hartmann6-noisy"
 
     def noise_free(self, params: Mapping[str, float]) -> float:
+        if self.name == "branin-currin":
+            return float(branin(15.0 * params["x0"] - 5.0, 15.0 * params["x1"]))
         if self.name == "branin":
             return float(branin(params["x0"], params["x1"]))
         if self.name == "branin-mi":
             return float(branin(params["n_unit"] - 6.0, params["d_bar"]))
         return float(hartmann6(np.array([params[f"x{i}"] for i in range(6)])))
 
-    def __call__(self, params: Mapping[str, float], seed: int) -> float:
+    def __call__(self, params: Mapping[str, float], seed: int) -> float | EvaluationResult:
+        if self.name in SEVERAL_OBJECTIVES:
+            value = self.noise_free(params)
+            return EvaluationResult(value, quantities={"branin": value, "currin": currin(params["x0"], params["x1"])})
         value = self.noise_free(params)
         if self.noisy:
             value += HARTMANN6_NOISE_STD * float(np.random.default_rng(seed).standard_normal())

@@ -29,7 +29,8 @@ from porofilm.validation import check_int_range
 
 @dataclass(frozen=True)
 class Outcome:
-    """What one evaluation gave: a finite value with its info, or an error message."""
+    """What one evaluation gave: a finite value with its info and named quantities
+    (:attr:`porofilm.evaluation.EvaluationResult.quantities`), or an error message."""
 
     value: float | None
     info: Mapping[str, object] = field(default_factory=dict)
@@ -37,6 +38,7 @@ class Outcome:
     wall_s: float = 0.0
     host: str = ""
     worker: str = ""
+    quantities: Mapping[str, float] = field(default_factory=dict)
 
 
 def _worker_name() -> str:
@@ -59,9 +61,10 @@ def evaluate(objective: Objective, params: Mapping[str, int | float], seed: int)
         last = traceback.format_exception_only(type(exc), exc)[-1].strip()
         return Outcome(None, {}, last, time.perf_counter() - start, host, worker)
     wall = time.perf_counter() - start
+    quantities = dict(result.quantities)
     if not math.isfinite(value):
-        return Outcome(None, dict(result.info), f"objective returned {value}", wall, host, worker)
-    return Outcome(value, dict(result.info), None, wall, host, worker)
+        return Outcome(None, dict(result.info), f"objective returned {value}", wall, host, worker, quantities)
+    return Outcome(value, dict(result.info), None, wall, host, worker, quantities)
 
 
 def _evaluate_on_threads(threads: int, objective: Objective, params: Mapping[str, int | float], seed: int) -> Outcome:

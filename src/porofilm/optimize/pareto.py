@@ -13,7 +13,12 @@ the integer parameters enumerated exactly (:func:`porofilm.optimize.maximize.max
 Known constraints (``feasible``: design -> bool, e.g. a printer's smallest feature from the
 scaffold's geometry) are never violated by a proposal, as in the single-objective samplers:
 trial k of the start is the k-th feasible Sobol point and the acquisition search skips
-rejected candidates. The schedule of pending
+rejected candidates. Outcome constraints (``constraints``: bounds on quantities known only
+after a run, e.g. a minimum of biomass) are modelled as BoTorch does: one GP per constraint on
+its slack (:meth:`porofilm.optimize.constraints.Constraint.slack`, read from each trial's user
+attr of the quantity), and qLogNEHVI weights the hypervolume gain by the probability that
+every slack is positive; the reference point is inferred from the feasible trials. The
+schedule of pending
 points is that of the single-objective samplers (:mod:`porofilm.optimize.sampler`): with
 ``concurrency`` c, trial k observes the COMPLETE trials numbered k - c and below and treats
 the later ones, and any still running, as pending (``X_pending``). A proposal is a function of
@@ -22,6 +27,7 @@ the seed, the space, the trial number and the study's trials.
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -33,13 +39,21 @@ import torch
 from optuna.distributions import BaseDistribution
 from optuna.samplers import BaseSampler, RandomSampler
 from optuna.study import StudyDirection
-from optuna.trial import FrozenTrial, TrialState
+from optuna.trial import FrozenTrial
 from threadpoolctl import threadpool_limits
 
 from porofilm.errors import InputError
+from porofilm.optimize.constraints import Constraint
 from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate
 from porofilm.optimize.maximize import maximize_mixed
-from porofilm.optimize.sampler import BayesianSampler, SamplerSettings, set_trial_user_attr, space_distributions
+from porofilm.optimize.sampler import (
+    BayesianSampler,
+    SamplerSettings,
+    check_sampler_arguments,
+    scheduled_trials,
+    set_trial_user_attr,
+    space_distributions,
+)
 from porofilm.optimize.space import DesignSpace
 from porofilm.torch_threads import torch_threads as using_torch_threads
 from porofilm.validation import check_int_range
@@ -84,8 +98,9 @@ class ParetoSampler(BaseSampler):
 
     space: the design space; settings: :class:`ParetoSettings`; seed: Sobol scrambling, fits
     and acquisition draws; concurrency: c of the schedule (module docstring); feasible: known
-    constraint, design -> bool (None: every design is allowed); torch_threads: torch threads
-    while fitting (1 keeps the proposals independent of the host).
+    constraint, design -> bool (None: every design is allowed); constraints: outcome
+    constraints (module docstring); torch_threads: torch threads while fitting (1 keeps the
+    proposals independent of the host).
     """
 
     def __init__(
@@ -97,20 +112,21 @@ class ParetoSampler(BaseSampler):
         concurrency: int = 1,
         feasible: Callable[[Design], bool] | None = None,
         torch_threads: int | None = 1,
+        constraints: Sequence[Constraint] = (),
     ) -> None:
         if not isinstance(space, DesignSpace):
             raise InputError("space", space, "must be a DesignSpace")
         settings = settings if settings is not None else ParetoSettings()
         if not isinstance(settings, ParetoSettings):
             raise InputError("settings", settings, "must be a ParetoSettings")
-        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise InputError("seed", seed, "must be an integer >= 0")
+        self.seed, self.concurrency, self.torch_threads = check_sampler_arguments(
+            space, seed, concurrency, torch_threads, feasible)
+        if not all(isinstance(c, Constraint) for c in constraints):
+            raise InputError("constraints", constraints, "must be Constraint objects")
         self.space = space
         self.settings = settings
-        self.seed = int(seed)
-        self.concurrency = check_int_range("concurrency", concurrency, 1, 1 << 20)
         self.feasible = feasible
-        self.torch_threads = None if torch_threads is None else check_int_range("torch_threads", torch_threads, 1, 4096)
+        self.constraints = tuple(constraints)
         self.gp_settings = GPSettings(noisy=settings.noisy, fit_restarts=settings.fit_restarts)
         # the Sobol start and the feasibility of candidates, as the single-objective samplers have them
         self._start = BayesianSampler(space, SamplerSettings(n_init=settings.n_init), self.seed, feasible=feasible)
@@ -137,21 +153,20 @@ class ParetoSampler(BaseSampler):
 
     # -- history -----------------------------------------------------------------------
     def history(self, study: optuna.Study, number: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """(n, d) unit points and (n, m) values (maximization signs) of the observations
-        trial ``number`` conditions on, and its (p, d) pending points (or None)."""
+        """(n, d) unit points and (n, m + k) outcomes of the observations trial ``number``
+        conditions on, and its (p, d) pending points (or None). Outcomes: the m values in
+        maximization signs, then the k constraint slacks (positive where satisfied; an
+        observation lacking a constrained quantity is left out)."""
         signs = np.array([-1.0 if d == StudyDirection.MINIMIZE else 1.0 for d in study.directions])
-        units, values, pending = [], [], []
-        for t in study.get_trials(deepcopy=False):
-            if t.number >= number or not set(self.space.names) <= set(t.params):
-                continue
-            unit = self.space.to_unit({name: t.params[name] for name in self.space.names})
-            if t.number <= number - self.concurrency and t.state == TrialState.COMPLETE:
-                units.append(unit)
-                values.append(signs * np.asarray(t.values, dtype=float))
-            elif t.number > number - self.concurrency or t.state in (TrialState.RUNNING, TrialState.WAITING):
-                pending.append(unit)
-        d, m = self.space.dim, signs.size
-        return (np.array(units, dtype=float).reshape(-1, d), np.array(values, dtype=float).reshape(-1, m),
+        names = self.space.names
+        observed, waiting = scheduled_trials(study, names, number, self.concurrency)
+        observed = [t for t in observed if all(c.quantity in t.user_attrs for c in self.constraints)]
+        units = [self.space.to_unit({name: t.params[name] for name in names}) for t in observed]
+        outcomes = [[*(signs * np.asarray(t.values, dtype=float)), *(c.slack(t.user_attrs) for c in self.constraints)]
+                    for t in observed]
+        pending = [self.space.to_unit({name: t.params[name] for name in names}) for t in waiting]
+        d, width = self.space.dim, signs.size + len(self.constraints)
+        return (np.array(units, dtype=float).reshape(-1, d), np.array(outcomes, dtype=float).reshape(-1, width),
                 np.array(pending, dtype=float).reshape(-1, d) if pending else None)
 
     # -- proposals ---------------------------------------------------------------------
@@ -163,9 +178,9 @@ class ParetoSampler(BaseSampler):
     def propose(self, number: int, units: np.ndarray, values: np.ndarray, pending: np.ndarray | None = None,
                 signs: Sequence[float] | None = None) -> tuple[dict[str, int | float], str]:
         """(design, phase) for trial ``number`` from observations ``units`` (n, d) and
-        ``values`` (n, m), maximized, and ``pending`` (p, d) unit points; ``signs``: +1 for a
-        maximized, -1 for a minimized objective (how the settings' reference point is turned
-        to maximization; default all +1)."""
+        ``values`` (n, m + k): the m objectives, maximized, then the k constraints' slacks;
+        ``pending`` (p, d) unit points; ``signs``: +1 for a maximized, -1 for a minimized
+        objective (how the settings' reference point is turned to maximization; default all +1)."""
         if number < self.settings.n_init or len(values) < 2:
             return self.sobol_design(number), "sobol"
         with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"), \
@@ -174,7 +189,8 @@ class ParetoSampler(BaseSampler):
             return self._propose_bo(number, units, values, pending, signs), "bo"
 
     def fit(self, units: np.ndarray, values: np.ndarray, number: int = 0):
-        """One GP per objective on (n, d) unit points and (n, m) values, as a ModelListGP."""
+        """One GP per outcome (objective or constraint slack) on (n, d) unit points and (n, m)
+        outcomes, as a ModelListGP."""
         from botorch.models import ModelListGP
 
         train_x = torch.as_tensor(units, dtype=DTYPE)
@@ -182,31 +198,39 @@ class ParetoSampler(BaseSampler):
                                 seed=self.seed + 7919 * j + number) for j in range(values.shape[1])]
         return ModelListGP(*models)
 
-    def reference_point(self, values: np.ndarray, signs: Sequence[float] | None = None) -> torch.Tensor:
+    def reference_point(self, values: np.ndarray, signs: Sequence[float] | None = None,
+                        slacks: np.ndarray | None = None) -> torch.Tensor:
         """The reference point in maximization signs: the settings' (times ``signs``, +1 or -1
-        per objective), else inferred from ``values`` (n, m)."""
+        per objective), else inferred from the front of ``values`` (n, m), among the rows
+        whose ``slacks`` (n, k) are all >= 0 when any is."""
         from botorch.utils.multi_objective.hypervolume import infer_reference_point
         from botorch.utils.multi_objective.pareto import is_non_dominated
 
         if self.settings.reference_point is not None:
             signs = np.ones(values.shape[1]) if signs is None else np.asarray(signs, dtype=float)
             return torch.as_tensor(signs * np.asarray(self.settings.reference_point, dtype=float), dtype=DTYPE)
+        if slacks is not None and slacks.size and (slacks >= 0).all(axis=1).any():
+            values = values[(slacks >= 0).all(axis=1)]
         y = torch.as_tensor(values, dtype=DTYPE)
         return infer_reference_point(y[is_non_dominated(y)])
 
     def _propose_bo(self, number, units, values, pending, signs) -> dict[str, int | float]:
         from botorch.acquisition.multi_objective.logei import qLogNoisyExpectedHypervolumeImprovement
+        from botorch.acquisition.multi_objective.objective import IdentityMCMultiOutputObjective
         from botorch.sampling import SobolQMCNormalSampler
 
-        if self.settings.reference_point is not None and len(self.settings.reference_point) != values.shape[1]:
+        m = values.shape[1] - len(self.constraints)
+        if self.settings.reference_point is not None and len(self.settings.reference_point) != m:
             raise InputError("reference_point", self.settings.reference_point,
-                             f"must give one value per objective ({values.shape[1]})")
+                             f"must give one value per objective ({m})")
         model = self.fit(units, values, number)
         train_x = torch.as_tensor(units, dtype=DTYPE)
         pending_x = torch.as_tensor(pending, dtype=DTYPE) if pending is not None else None
         acquisition = qLogNoisyExpectedHypervolumeImprovement(
-            model, ref_point=self.reference_point(values, signs), X_baseline=train_x,
+            model, ref_point=self.reference_point(values[:, :m], signs, values[:, m:]), X_baseline=train_x,
             sampler=SobolQMCNormalSampler(torch.Size([self.settings.mc_samples]), seed=self.seed + number),
+            objective=IdentityMCMultiOutputObjective(outcomes=list(range(m))) if self.constraints else None,
+            constraints=[functools.partial(_violation, column=m + j) for j in range(len(self.constraints))] or None,
             X_pending=pending_x, prune_baseline=True,
         )
         space = self.space
@@ -218,6 +242,12 @@ class ParetoSampler(BaseSampler):
             feasible=None if self.feasible is None else self._start.feasible_points,
         )
         return space.from_unit(x.numpy())
+
+
+def _violation(samples: torch.Tensor, column: int) -> torch.Tensor:
+    """A BoTorch outcome constraint: minus the sampled slack in ``column`` (negative where
+    satisfied), shape ``samples.shape[:-1]``."""
+    return -samples[..., column]
 
 
 def hypervolume(values: np.ndarray, reference_point: Sequence[float], directions: Sequence[str]) -> float:

@@ -157,6 +157,37 @@ def _space_of(distributions: Mapping[str, BaseDistribution]) -> DesignSpace | No
     return DesignSpace(tuple(params)) if params else None
 
 
+def check_sampler_arguments(space, seed, concurrency, torch_threads, feasible) -> tuple[int, int, int | None]:
+    """Check what every sampler is given (space: a DesignSpace or None; seed >= 0;
+    concurrency >= 1; torch_threads >= 1 or None; feasible: callable or None); returns
+    (seed, concurrency, torch_threads) as ints."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError("seed", seed, "must be an integer >= 0")
+    if space is not None and not isinstance(space, DesignSpace):
+        raise InputError("space", space, "must be a DesignSpace or None")
+    if feasible is not None and not callable(feasible):
+        raise InputError("feasible", feasible, "must be a callable design -> bool, or None")
+    concurrency = check_int_range("concurrency", concurrency, 1, 1 << 20)
+    threads = None if torch_threads is None else check_int_range("torch_threads", torch_threads, 1, 4096)
+    return int(seed), concurrency, threads
+
+
+def scheduled_trials(study: optuna.Study, names, number: int, concurrency: int) -> tuple[list[FrozenTrial], list[FrozenTrial]]:
+    """(observed, pending) trials of trial ``number`` under the schedule (module docstring):
+    the COMPLETE trials numbered ``number - concurrency`` and below, and the later ones and any
+    still RUNNING or WAITING, in trial order; trials whose params lack one of ``names`` are
+    left out."""
+    observed, pending = [], []
+    for t in study.get_trials(deepcopy=False):
+        if t.number >= number or not set(names) <= set(t.params):
+            continue
+        if t.number <= number - concurrency and t.state == TrialState.COMPLETE:
+            observed.append(t)
+        elif t.number > number - concurrency or t.state in (TrialState.RUNNING, TrialState.WAITING):
+            pending.append(t)
+    return observed, pending
+
+
 def set_trial_user_attr(study: optuna.Study, trial: FrozenTrial, key: str, value: object) -> None:
     """Record a user attr on the trial a sampler is proposing for."""
     # Optuna gives a sampler only the FrozenTrial; its own samplers record per-trial state
@@ -199,17 +230,10 @@ class _DesignSampler(BaseSampler):
         if settings.paper != self._paper:
             allowed = "paper-ei or paper-ucb" if self._paper else "logei, ei or ucb"
             raise InputError("acquisition", settings.acquisition, f"{type(self).__name__} takes {allowed}")
-        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise InputError("seed", seed, "must be an integer >= 0")
-        if space is not None and not isinstance(space, DesignSpace):
-            raise InputError("space", space, "must be a DesignSpace or None")
+        self.seed, self.concurrency, self.torch_threads = check_sampler_arguments(
+            space, seed, concurrency, torch_threads, feasible)
         self.space = space
         self.settings = settings
-        self.seed = int(seed)
-        self.concurrency = check_int_range("concurrency", concurrency, 1, 1 << 20)
-        self.torch_threads = None if torch_threads is None else check_int_range("torch_threads", torch_threads, 1, 4096)
-        if feasible is not None and not callable(feasible):
-            raise InputError("feasible", feasible, "must be a callable design -> bool, or None")
         self.feasible = feasible
         self.gp_settings = GPSettings(paper=settings.paper, noisy=settings.noisy, fit_restarts=settings.fit_restarts)
         self.acq_settings = AcquisitionSettings(kind=settings.kind, xi=settings.xi, kappa=settings.kappa)
@@ -275,16 +299,10 @@ class _DesignSampler(BaseSampler):
         """
         space = self.space
         sign = -1.0 if study.direction == StudyDirection.MINIMIZE else 1.0
-        units, values, pending = [], [], []
-        for t in study.get_trials(deepcopy=False):
-            if t.number >= number or not set(space.names) <= set(t.params):
-                continue
-            design = {name: t.params[name] for name in space.names}
-            if t.number <= number - self.concurrency and t.state == TrialState.COMPLETE:
-                units.append(self.unit_of(design, t.user_attrs))
-                values.append(sign * float(t.value))
-            elif t.number > number - self.concurrency or t.state in (TrialState.RUNNING, TrialState.WAITING):
-                pending.append(self.unit_of(design, t.user_attrs))
+        observed, waiting = scheduled_trials(study, space.names, number, self.concurrency)
+        units = [self.trial_unit(t) for t in observed]
+        values = [sign * float(t.value) for t in observed]
+        pending = [self.trial_unit(t) for t in waiting]
         return (
             np.array(units, dtype=float).reshape(-1, space.dim),
             np.array(values, dtype=float),
