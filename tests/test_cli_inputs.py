@@ -76,6 +76,22 @@ CASES = {
     "reproduce --out file": (["reproduce", "--out", "{d}/afile"], "out", "existing file"),
     "demo --threads 0": (["demo", "--threads", "0", "--out", "{d}/o"], "threads", "[1,"),
     "optimize --threads 0": (["optimize", "--family", "membrane", "--threads", "0", "--out", "{d}/o"], "threads", "[1,"),
+    "optimize unknown objective": (["optimize", "--family", "membrane", "--objectives", "n_bio,volume", "--out", "{d}/o"],
+                                   "objectives", "n_bio, n_het, n_eps, solid_fraction,"),
+    "optimize one objective": (["optimize", "--family", "membrane", "--objectives", "n_bio", "--out", "{d}/o"],
+                               "objectives", "two or more of n_bio,"),
+    "optimize unknown direction": (["optimize", "--family", "membrane", "--objectives", "up:n_bio,solid_fraction",
+                                    "--out", "{d}/o"], "objectives", "max: or min:"),
+    "optimize malformed constraint": (["optimize", "--family", "membrane", "--objectives", "n_bio,solid_fraction",
+                                       "--constraint", "min_feature_m = 1e-6", "--out", "{d}/o"],
+                                      "constraint", "NAME OP NUMBER"),
+    "optimize constraint on an unknown quantity": (["optimize", "--family", "membrane", "--constraint", "volume <= 1",
+                                                    "--out", "{d}/o"], "constraint", "min_feature_m"),
+    "optimize objectives of a one-objective benchmark": (["optimize", "--objective", "branin", "--objectives",
+                                                          "branin,currin", "--out", "{d}/o"], "objectives", "branin-currin"),
+    "optimize reference point per objective": (["optimize", "--objective", "branin-currin", "--objectives",
+                                                "branin,currin", "--reference-point", "1", "--out", "{d}/o"],
+                                               "reference_point", "2 finite numbers"),
 }
 
 

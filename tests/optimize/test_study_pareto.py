@@ -143,3 +143,18 @@ def test_a_family_objective_knows_its_geometry_before_a_run(tmp_path):
     printable, grows = parse_constraint("min_feature_m >= 1e-6"), parse_constraint("n_bio >= 10")
     assert _split_constraints(objective, family_space("membrane"), (printable, grows)) == ((printable,), (grows,))
     assert not any(tmp_path.iterdir())
+
+
+def test_the_cli_names_objectives_with_default_or_given_directions(tmp_path):
+    from optimize_app import optimize_app
+    from typer.testing import CliRunner
+
+    args = ["optimize", "--objective", "branin-currin", "--objectives", "max:branin,currin", "--constraint",
+            "currin <= 7", "--budget", "3", "--n-init", "3", "--out", str(tmp_path), "--quiet"]
+    result = CliRunner().invoke(optimize_app(), args)
+    assert result.exit_code == 0, result.output
+    name = "branin-currin-branin-currin-seed0"
+    study = optuna.load_study(study_name=name, storage=f"sqlite:///{tmp_path / name}.db")
+    assert [d.name for d in study.directions] == ["MAXIMIZE", "MINIMIZE"]
+    assert study.user_attrs["constraints"] == "currin <= 7" and len(study.trials) == 3
+    assert all(set(t.constraints) == {"currin <= 7"} for t in study.trials)

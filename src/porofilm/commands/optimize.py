@@ -3,6 +3,7 @@ cluster it may start from a TOML file of job options."""
 
 from __future__ import annotations
 
+import math
 import pathlib
 import shutil
 import tomllib
@@ -72,9 +73,22 @@ def _wait_for_a_worker(client, cluster, timeout_s: float) -> None:
 def optimize_command(
     family: Annotated[str | None, typer.Option(help=f"Scaffold family: {', '.join(family_names())}.")] = None,
     objective: Annotated[
-        str | None, typer.Option(help="Built-in benchmark objective instead of a family: branin, hartmann6, branin-mi, hartmann6-noisy.")
+        str | None, typer.Option(help="Built-in benchmark objective instead of a family: branin, hartmann6, branin-mi, "
+                                      "hartmann6-noisy, or branin-currin (two objectives: branin, currin).")
     ] = None,
-    acquisition: Annotated[str, typer.Option(help="logei, ei, ucb, paper-ei or paper-ucb.")] = "logei",
+    acquisition: Annotated[str | None, typer.Option(
+        help="logei (default), ei, ucb, paper-ei or paper-ucb; qlognehvi with --objectives.")] = None,
+    objectives: Annotated[str | None, typer.Option(
+        help="Several objectives, comma-separated, each optionally prefixed max: or min: (e.g. n_bio,solid_fraction). "
+             "Family studies: run observables n_bio, n_het, n_eps (maximized unless told) and geometry "
+             "solid_fraction, solid_fraction_box (minimized), porosity, wetted_area_m2, throat_diameter_m, "
+             "min_feature_m (maximized).")] = None,
+    constraint: Annotated[list[str] | None, typer.Option(
+        help='A bound "NAME OP NUMBER" (OP <=, >=, <, >) on a quantity, e.g. "min_feature_m >= 1e-6"; repeat for more. '
+             "Geometry bounds are never violated by a proposal; run observables are modelled (with --objectives).")] = None,
+    reference_point: Annotated[str | None, typer.Option(
+        help="With --objectives: the worst value of each objective still worth anything, comma-separated "
+             "(default: inferred from the observed front).")] = None,
     budget: Annotated[int, typer.Option(help="Trials in the study (resuming counts those already there).")] = 40,
     workers: Annotated[int | None, typer.Option(help="Evaluations at once (default 1; on Dask, the cluster's threads).")] = None,
     dask_scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address, tcp://HOST:PORT.")] = None,
@@ -96,14 +110,20 @@ def optimize_command(
     """Run or resume a Bayesian design study; run the same command again to resume it."""
     from porofilm.optimize.executors import check_scheduler_address
     from porofilm.optimize.sampler import ACQUISITIONS
-    from porofilm.optimize.benchmark_problems import BENCHMARK_OBJECTIVES
+    from porofilm.optimize.benchmark_problems import ALL_BENCHMARKS
     from porofilm.outputs import removed_if_failed_and_empty
     from porofilm.storage import check_storage_url
     from porofilm.validation import check_output_dir
 
     if (family is None) == (objective is None):
         raise InputError("family/objective", (family, objective), "give exactly one of --family or --objective")
-    check_choice("acquisition", acquisition, ACQUISITIONS)
+    if family is not None:
+        check_choice("family", family, family_names())
+    else:
+        check_choice("objective", objective, ALL_BENCHMARKS)
+    goals = study_goals(family, objective, objectives, constraint or [], reference_point)
+    if acquisition is not None:
+        check_choice("acquisition", acquisition, ("qlognehvi",) if goals["objectives"] else ACQUISITIONS)
     check_int_range("budget", budget, 1, 10_000_000)
     if workers is not None:
         check_int_range("workers", workers, 1, 4096)
@@ -122,19 +142,50 @@ def optimize_command(
         check_storage_url(storage)
     if dask_scheduler is not None:
         check_scheduler_address(dask_scheduler)
-    if family is not None:
-        check_choice("family", family, family_names())
-    else:
-        check_choice("objective", objective, BENCHMARK_OBJECTIVES)
     with removed_if_failed_and_empty(out, out / "runs"):
         return _run_study(
             family, objective, acquisition, budget, workers, dask_scheduler, cluster, cluster_config, storage,
-            study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads,
+            study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads, goals,
         )
 
 
+def study_goals(family: str | None, benchmark: str | None, objectives: str | None, constraints: list[str],
+                reference_point: str | None) -> dict:
+    """The goals typed on the command line, checked against what the study's objective
+    reports: {"objectives": name -> direction (empty: one objective), "constraints": tuple of
+    Constraint, "reference_point": tuple of floats or None}."""
+    from porofilm.optimize.benchmark_problems import SEVERAL_OBJECTIVES
+    from porofilm.optimize.constraints import check_quantity_names, parse_constraint, parse_objectives
+
+    if family is not None:
+        from porofilm.objective import QUANTITIES
+
+        defaults = {name: q.direction for name, q in QUANTITIES.items()}
+    else:
+        defaults = {name: "minimize" for name in SEVERAL_OBJECTIVES.get(benchmark, ())}
+    goals: dict = {"objectives": {}, "constraints": (), "reference_point": None}
+    if objectives is not None:
+        if not defaults:
+            raise InputError("objectives", objectives, f"needs a family or a benchmark of several objectives "
+                                                       f"({', '.join(SEVERAL_OBJECTIVES)})")
+        goals["objectives"] = parse_objectives(objectives, defaults)
+    goals["constraints"] = check_quantity_names(tuple(parse_constraint(text) for text in constraints), tuple(defaults))
+    if reference_point is not None:
+        if not goals["objectives"]:
+            raise InputError("reference_point", reference_point, "needs --objectives")
+        try:
+            point = tuple(float(v) for v in reference_point.split(","))
+        except ValueError:
+            point = ()
+        if len(point) != len(goals["objectives"]) or not all(math.isfinite(v) for v in point):
+            raise InputError("reference_point", reference_point,
+                             f"must be {len(goals['objectives'])} finite numbers separated by commas, one per objective")
+        goals["reference_point"] = point
+    return goals
+
+
 def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, cluster, cluster_config, storage,
-               study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads):
+               study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads, goals):
     from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
     from porofilm.optimize.space import family_space
     from porofilm.optimize.study import optimize
@@ -150,7 +201,9 @@ def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, 
         space = objective_space(objective)
         fn = BenchmarkObjective(objective)
         direction, kind, label, noisy = "minimize", "test", objective, fn.noisy
-    name = study_name or f"{label}-{acquisition}-seed{seed}"
+    several = goals["objectives"] or None
+    method = "-".join(several) if several else acquisition or "logei"
+    name = study_name or f"{label}-{method}-seed{seed}"
     if storage is None:
         out.mkdir(parents=True, exist_ok=True)
         storage = f"sqlite:///{out / name}.db"
@@ -193,11 +246,17 @@ def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, 
                 executor=executor,
                 study_attrs={"family": label, "steps": steps, "objective_kind": kind},
                 on_progress=on_progress,
+                objectives=several,
+                constraints=goals["constraints"],
+                reference_point=goals["reference_point"],
             )
     finally:
         if jq_cluster is not None:
             jq_cluster.close()
-    if not quiet:
+    if not quiet and several:
+        typer.echo(f"study {name!r} in {storage}: {len(result.front)} designs on the front "
+                   f"(trials {', '.join(str(t.number) for t in result.front)})")
+    elif not quiet:
         typer.echo(f"study {name!r} in {storage}: best {result.best_value:.6g} at {result.best_params} (trial {result.best_trial})")
     return result
 
@@ -213,10 +272,10 @@ def _progress_display(quiet: bool, name: str):
         TextColumn("[bold]{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
-        TextColumn("best {task.fields[best]}  running {task.fields[running]}  failed {task.fields[failed]}"),
+        TextColumn("{task.fields[best]}  running {task.fields[running]}  failed {task.fields[failed]}"),
         TimeElapsedColumn(),
     )
-    task = progress.add_task(name, total=None, best="-", running=0, failed=0)
+    task = progress.add_task(name, total=None, best="best -", running=0, failed=0)
     shown = []
 
     @contextmanager
@@ -232,7 +291,9 @@ def _progress_display(quiet: bool, name: str):
         if not shown:
             progress.start()
             shown.append(True)
-        best = "-" if state.best_value is None else f"{state.best_value:.6g}"
+        best = "best -" if state.best_value is None else f"best {state.best_value:.6g}"
+        if state.front_size is not None:
+            best = f"front of {state.front_size}"
         progress.update(
             task,
             total=state.budget,

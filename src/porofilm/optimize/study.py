@@ -497,7 +497,9 @@ def _tell(study, trial, record: _Record, outcome: Outcome, goals: _Goals) -> str
 
 def _front_size(values: list[tuple[float, ...]]) -> int:
     """How many of the value tuples (maximized) no other one dominates."""
-    points = np.array(values, dtype=float).reshape(len(values), -1)
+    if not values:
+        return 0
+    points = np.array(values, dtype=float)
     return sum(not np.any(np.all(points >= p, axis=1) & np.any(points > p, axis=1)) for p in points)
 
 
