@@ -45,3 +45,16 @@ class NumbaThreads:
         import numba
 
         return float(numba.get_num_threads())
+
+
+@dataclass(frozen=True)
+class SlowBraninCurrin:
+    """Branin-Currin (two quantities, both minimized) with a pause."""
+
+    sleep_s: float = 0.0
+
+    def __call__(self, params, seed):
+        from porofilm.optimize.benchmark_problems import BenchmarkObjective
+
+        time.sleep(self.sleep_s)
+        return BenchmarkObjective("branin-currin")(params, seed)

@@ -158,3 +158,46 @@ def test_the_cli_names_objectives_with_default_or_given_directions(tmp_path):
     assert [d.name for d in study.directions] == ["MAXIMIZE", "MINIMIZE"]
     assert study.user_attrs["constraints"] == "currin <= 7" and len(study.trials) == 3
     assert all(set(t.constraints) == {"currin <= 7"} for t in study.trials)
+
+
+_SCRIPT = """
+import sys
+sys.path.insert(0, {tests!r})
+from objectives import SlowBraninCurrin
+from porofilm.optimize import optimize
+from porofilm.optimize.benchmark_problems import objective_space
+
+if __name__ == "__main__":
+    optimize(SlowBraninCurrin(float(sys.argv[1])), objective_space("branin-currin"), 12, seed=4, storage=sys.argv[2],
+             workers=2, objectives={{"branin": "minimize", "currin": "minimize"}}, noisy=False, n_init=4,
+             study_name="front")
+"""
+
+
+def test_resume_after_sigkill_gives_the_same_front(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    from interrupt import kill_mid_study
+    from objectives import SlowBraninCurrin
+
+    from porofilm.optimize.executors import ProcessExecutor
+
+    script = tmp_path / "run_study.py"
+    script.write_text(_SCRIPT.format(tests=os.path.dirname(__file__)))
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    process = subprocess.Popen([sys.executable, str(script), "0.5", url], env=env)
+    killed_with = kill_mid_study(process, "front", url, 6, transient=(KeyError, Exception), timeout_s=300.0)
+    assert killed_with is not None, "the study should have been killed mid-way"
+    before = optuna.load_study(study_name="front", storage=url).get_trials()
+    assert any(t.state == TrialState.RUNNING for t in before)
+
+    subprocess.run([sys.executable, str(script), "0.0", url], env=env, check=True, timeout=600)
+    after = optuna.load_study(study_name="front", storage=url)
+    reference = optimize(SlowBraninCurrin(), SPACE, 12, seed=4, objectives=BOTH_MINIMIZED, noisy=False, n_init=4,
+                         executor=ProcessExecutor(2))
+    assert [t.number for t in after.trials] == list(range(12))
+    assert _trials(after) == _trials(reference)
+    assert [(t.number, t.values) for t in after.best_trials] == [(t.number, t.values) for t in reference.front]
