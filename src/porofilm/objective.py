@@ -147,3 +147,38 @@ def family_objective(
         base = dataclasses.replace(base, steps=int(steps))
     Path(out_root).mkdir(parents=True, exist_ok=True)
     return FamilyObjective(entry=entry, out_root=str(out_root), base=base)
+
+
+@dataclass(frozen=True)
+class FamilyGeometry:
+    """The geometry of family designs on one base scenario, for the report
+    (:mod:`porofilm.analysis.front`): ``quantities(family, design)`` (:data:`QUANTITIES`
+    known before a run) and ``slice(family, design)``, the design cut at the material
+    region's mid-height as (solid (n_v, n_h) booleans, extent in um (x0, x1, y0, y1), what
+    the cut is)."""
+
+    base: Scenario
+    resolution: int = 120
+
+    def quantities(self, family: str, design: Mapping[str, float]) -> dict[str, float]:
+        return geometry_quantities(_scaffold(self.base, family, design).metrics())
+
+    def slice(self, family: str, design: Mapping[str, float]):
+        scaffold = _scaffold(self.base, family, design)
+        z0, z1 = self.base.regions.material_z_m
+        lx, ly, _ = self.base.box.lengths
+        mid = 0.5 * (z0 + z1)
+        return (scaffold.plane_solid("z", mid, self.resolution), (0.0, lx * 1e6, 0.0, ly * 1e6),
+                f"z = {mid * 1e6:.1f} um (x-y plane, {lx * 1e6:.0f} x {ly * 1e6:.0f} um)")
+
+
+def family_geometry_of_runs(run_dirs) -> FamilyGeometry | None:
+    """The :class:`FamilyGeometry` of the scenario of the first of ``run_dirs`` that holds a
+    checkpoint (None when none does)."""
+    from porofilm.run_directory import scenario_of_run
+
+    for run_dir in run_dirs:
+        scenario = scenario_of_run(Path(run_dir)) if run_dir else None
+        if scenario is not None:
+            return FamilyGeometry(scenario)
+    return None

@@ -96,3 +96,12 @@ def run_scenario(
     else:
         simulation = prepare(scenario, out_dir, threads=threads)
     return simulation.run(until_step=scenario.steps, progress=progress)
+
+
+def scenario_of_run(out_dir: Path) -> Scenario | None:
+    """The scenario a run directory simulated (from its checkpoint), or None without one."""
+    from porofilm.scenario import scenario_from_json
+    from porofilm.sim.checkpoint import read_checkpoint
+
+    path = Path(out_dir) / CHECKPOINT_NAME
+    return scenario_from_json(read_checkpoint(path).scenario_json) if path.is_file() else None

@@ -331,3 +331,62 @@ def draw_z_profiles(profiles):
         fig.legend(*ax.get_legend_handles_labels(), loc="outside upper center", ncol=1, frameon=False,
                    fontsize=7.5)
     return fig
+
+
+def _objective_axis(name: str, direction: str) -> str:
+    return f"{name} ({'more' if direction == 'maximize' else 'less'} is better)"
+
+
+def draw_front(data, slices: dict):
+    """The front of a study of several objectives (the first two objectives): every trial,
+    the feasible non-dominated ones joined and numbered, the single-objective optimum (star)
+    and the trials dominating it (ringed); beside it, each numbered design cut by a plane
+    (``slices``: front index -> :class:`~porofilm.analysis.front.DesignSlice`)."""
+    shown = [i for i in data.front if i in slices]
+    columns = 3 if len(shown) > 6 else 2
+    rows = max(1, -(-len(shown) // columns))
+    with figure_style():
+        fig = plt.figure(layout="constrained", figsize=(4.6 + 1.5 * columns, max(3.8, 1.55 * rows)))
+        grid = fig.add_gridspec(rows, 1 + columns, width_ratios=[3.0] + [1.0] * columns)
+        ax = fig.add_subplot(grid[:, 0])
+        x, y = data.values[:, 0], data.values[:, 1]
+        if not data.feasible.all():
+            ax.scatter(x[~data.feasible], y[~data.feasible], marker="x", color="0.6", s=18,
+                       label="violates a constraint")
+        ax.scatter(x[data.feasible], y[data.feasible], marker="o", facecolor="white", edgecolor="0.45", s=18,
+                   label="evaluated")
+        ax.plot(x[data.front], y[data.front], color=COLOURS[0], marker="o", linewidth=1.2, markersize=5,
+                drawstyle="steps-post" if data.directions[0] != data.directions[1] else "default",
+                label="front")
+        for label, i in enumerate(data.front, start=1):
+            ax.annotate(str(label), (x[i], y[i]), textcoords="offset points", xytext=(4, 4), fontsize=7.5)
+        if data.optimum is not None and np.all(np.isfinite(data.optimum.values[:2])):
+            ax.scatter(*data.optimum.values[:2], marker="*", s=120, color=COLOURS[1], zorder=5,
+                       label=f"optimum of {data.optimum.study}")
+            if data.dominating.size:
+                ax.scatter(x[data.dominating], y[data.dominating], s=80, facecolor="none", edgecolor=COLOURS[1],
+                           linewidth=1.2, label="dominates that optimum")
+        ax.set_xlabel(_objective_axis(data.names[0], data.directions[0]))
+        ax.set_ylabel(_objective_axis(data.names[1], data.directions[1]))
+        ax.legend(loc="best", fontsize=7.5)
+        for k, i in enumerate(shown):
+            cut = slices[i]
+            small = fig.add_subplot(grid[k // columns, 1 + k % columns])
+            small.imshow(np.where(cut.solid, 0.62, 1.0), cmap="gray", vmin=0, vmax=1, origin="lower",
+                         extent=cut.extent_um, interpolation="nearest")
+            label = list(data.front).index(i) + 1
+            small.set_title(f"{label}: {format_number(x[i])}, {format_number(y[i])}", fontsize=7.5)
+            small.set_xticks([])
+            small.set_yticks([])
+    return fig
+
+
+def draw_hypervolume(data):
+    """The hypervolume of the feasible trials so far against evaluations."""
+    with figure_style():
+        fig, ax = plt.subplots(layout="constrained", figsize=(4.6, 3.2))
+        ax.plot(np.arange(1, len(data.hypervolume) + 1), data.hypervolume, color=COLOURS[0], linewidth=1.4)
+        ax.set_xlabel("evaluations")
+        ax.set_ylabel("hypervolume")
+        _axis_int(ax)
+    return fig

@@ -12,6 +12,7 @@ from porofilm.analysis.findings import format_number
 SECTIONS = (
     ("design", "Design space"),
     ("history", "Sampling history"),
+    ("front", "Several objectives: the Pareto front"),
     ("characterization", "Characterization"),
     ("best", "Best designs against unconfined growth"),
     ("runs", "Simulation outputs"),
@@ -171,6 +172,31 @@ def _growth_table(stats: dict) -> str:
         + note)
 
 
+def _front_tables(stats: dict) -> str:
+    """Each study of several objectives: its front, and the designs dominating the optimum."""
+    parts = []
+    for name, front in stats.get("fronts", {}).items():
+        names = front["objectives"]
+        design_keys = sorted({k for r in front["front"] for k in r["design"]})
+        headers = ["trial", *design_keys, *names]
+
+        def rows(entries):
+            return [[r["trial"], *(r["design"].get(k) for k in design_keys), *(r[n] for n in names)] for r in entries]
+
+        hv = front["hypervolume"][-1] if front["hypervolume"] else None
+        parts.append(f"<h3>{escape(name)}</h3><p class='note'>{len(front['front'])} designs on the front; "
+                     f"hypervolume {_fmt(hv)} after {len(front['hypervolume'])} evaluations.</p>")
+        parts.append(_table(headers, rows(front["front"])))
+        optimum = front.get("optimum")
+        if optimum is not None:
+            values = ", ".join(f"{n} {_fmt(optimum[n])}" for n in names)
+            parts.append(f"<p class='note'>Designs that dominate the best design of {escape(optimum['study'])} "
+                         f"(trial {optimum['trial']}: {values}): {len(front['dominating_optimum'])}.</p>")
+            if front["dominating_optimum"]:
+                parts.append(_table(headers, rows(front["dominating_optimum"])))
+    return "".join(parts)
+
+
 def _block(block_id: str, title: str, lines: list[str]) -> str:
     items = "".join(f"<li>{escape(line)}</li>" for line in lines)
     return f"<section id='{block_id}'><h2>{escape(title)}</h2><ul>{items}</ul></section>"
@@ -191,7 +217,8 @@ def write_index(out: Path, stats: dict, figures: list[dict], run_images: list[di
     design_notes = "".join(f"<p class='note'>{escape(name)}: {escape(s['design_space_note'])}.</p>"
                            for name, s in stats["studies"].items() if s.get("design_space_note"))
     extra = {"design": design_notes, "characterization": _characterization_table(stats),
-             "best": _best_table(stats), "runs": _runs_table(stats) + _growth_table(stats)}
+             "best": _best_table(stats), "runs": _runs_table(stats) + _growth_table(stats),
+             "front": _front_tables(stats)}
     for key, title in SECTIONS:
         items = [f for f in figures if f["section"] == key]
         content = extra.get(key, "")

@@ -26,6 +26,7 @@ from porofilm.analysis.figure_data import (
     sampling_density,
     z_profiles,
 )
+from porofilm.analysis.front import DesignSlice, front_data, single_objective_optimum
 from porofilm.analysis.findings import findings_block, findings_sentences, format_number, run_block, run_sentences
 from porofilm.analysis.html import write_index
 from porofilm.analysis.growth_comparison import comparable, first_design_runs, growth_against_reference
@@ -79,13 +80,18 @@ def build_report(traces: list[StudyTrace], out_dir: Path | str, *,
                  runs: list[RunOutput] = (),
                  zprofile_step: int = 12000,
                  seed: int = 0,
-                 comparison: tuple[list[RunOutput], list[RunOutput]] | None = None) -> dict:
+                 comparison: tuple[list[RunOutput], list[RunOutput]] | None = None,
+                 geometry=None) -> dict:
     """Write every figure (PNG and PDF), stats.json and a self-contained index.html into
     ``out_dir``; returns the statistics written to stats.json. ``comparison``: (a design's
     runs, unconfined runs) to compare as the paper's Figure 8 does
     (:func:`porofilm.analysis.growth_comparison.growth_against_reference`), as
     stats["growth_comparison"]; by default the runs of the first scaffold design among
-    ``runs`` against ``reference_runs``."""
+    ``runs`` against ``reference_runs``. A study of several objectives gets its front, its
+    hypervolume against evaluations and the designs that dominate the best design of the
+    family's single-objective studies among ``traces`` (stats["fronts"]); ``geometry``
+    (:mod:`porofilm.analysis.front`) draws the front's designs and gives the quantities that
+    optimum's study did not record."""
     if not traces and not runs and not reference_runs:
         raise InputError("report inputs", 0, "must give at least one study, trace or run")
     for t in traces:
@@ -94,7 +100,7 @@ def build_report(traces: list[StudyTrace], out_dir: Path | str, *,
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     figures: list[dict] = []
-    stats: dict = {"studies": {}, "comparisons": [], "characterization": [], "runs": []}
+    stats: dict = {"studies": {}, "comparisons": [], "characterization": [], "runs": [], "fronts": {}}
     surfaces: dict[str, FittedSurface] = {}
     facts = {t.name: study_scenario(t) for t in traces}
     labels = {t.name: study_labels(t, facts[t.name][0]) for t in traces}
@@ -173,6 +179,9 @@ def build_report(traces: list[StudyTrace], out_dir: Path | str, *,
                                  f"{'maximum' if t.maximize else 'minimum'} (dashed)" for t in traces)
             + ", in evaluation order. Right: box plots of the sampled objectives per acquisition "
             "function (box: quartiles, whiskers 1.5 IQR).", "history")
+
+    for trace in (t for t in traces if t.several):
+        stats["fronts"][trace.name] = _front(trace, traces, geometry, add)
 
     by_family: dict[str, list[str]] = defaultdict(list)
     for trace in traces:
@@ -265,6 +274,46 @@ def build_report(traces: list[StudyTrace], out_dir: Path | str, *,
     (out / "stats.json").write_text(json.dumps(stats, indent=2))
     write_index(out, stats, figures, run_images)
     return stats
+
+
+def _front(trace: StudyTrace, traces: list[StudyTrace], geometry, add) -> dict:
+    """Figures and stats of one study of several objectives (build_report)."""
+    singles = [t for t in traces if not t.several and t.is_family_study and t.family == trace.family and t.size]
+    optimum = None
+    if singles and trace.objective_names[0] == "n_bio":
+        best = max(singles, key=lambda t: t.objective[t.best_index()])
+        optimum = single_objective_optimum(best, trace.objective_names, geometry)
+    data = front_data(trace, optimum)
+    slices = ({int(i): DesignSlice(*geometry.slice(trace.family, trace.design_of(int(i)))) for i in data.front}
+              if geometry else {})
+    names = " and ".join(f"{n} ({'maximized' if d == 'maximize' else 'minimized'})"
+                         for n, d in zip(data.names, data.directions, strict=True))
+    beside = (f"; beside it, each numbered design cut at {next(iter(slices.values())).plane} (grey: scaffold)"
+              if slices else "")
+    star = (f"; star: the best design of {optimum.study}, ringed: the trials that dominate it"
+            if optimum is not None else "")
+    add(drawing.draw_front(data, slices), f"fig9_front_{slug(trace.name)}", f"Pareto front: {trace.name}",
+        f"{names} of all {trace.size} trials; line: the feasible non-dominated ones, numbered by "
+        f"{data.names[0]}{star}{beside}.", "front")
+    add(drawing.draw_hypervolume(data), f"fig10_hypervolume_{slug(trace.name)}",
+        f"Hypervolume against evaluations: {trace.name}",
+        "Hypervolume of the feasible trials so far over the reference point ("
+        + ", ".join(f"{n} = {format_number(v)}" for n, v in zip(data.names, data.reference_point, strict=True))
+        + ", the worst values moved 10 % of their range further out).", "front")
+
+    def row(i: int) -> dict:
+        return {"trial": int(data.trial_numbers[i]), "design": trace.design_of(i),
+                **{n: float(v) for n, v in zip(data.names, data.values[i], strict=True)}}
+
+    return {
+        "objectives": list(data.names), "directions": list(data.directions),
+        "reference_point": data.reference_point.tolist(), "hypervolume": data.hypervolume.tolist(),
+        "front": [row(int(i)) for i in data.front],
+        "optimum": None if optimum is None else {
+            "study": optimum.study, "trial": optimum.trial, "design": optimum.design,
+            **{n: float(v) for n, v in zip(data.names, optimum.values, strict=True)}},
+        "dominating_optimum": [row(int(i)) for i in data.dominating],
+    }
 
 
 def histories_final(run: RunOutput) -> int | None:

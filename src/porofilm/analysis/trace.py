@@ -6,7 +6,10 @@ for a scaffold family's simulated N_bio, "test" for a built-in test function, "c
 ``parameters`` (the design variables' names, comma separated); each trial has the parameters
 (``n_unit`` (int) and ``d_bar`` (float) for the families), the objective as its value and
 user attributes such as ``seed`` and ``run_dir``. Characterization studies carry
-``kind = "characterization"`` with ``fixed`` and ``sweep``.
+``kind = "characterization"`` with ``fixed`` and ``sweep``. A study of several objectives
+(Optuna ``directions``) keeps ``objectives`` ("NAME:DIRECTION,...") and ``constraints``
+instead of ``direction``; its trials' values are those quantities, its outcome constraints
+Optuna constraints (<= 0 where satisfied).
 """
 
 from __future__ import annotations
@@ -43,7 +46,10 @@ class StudyTrace:
     or "custom"; parameters: the design variables' names; parameter_bounds: name ->
     (low, high, integer) of each variable where known; params: each completed trial's
     parameters (empty for imported traces, whose designs are n_unit and d_bar); failures:
-    (trial number, stored error or None) of each FAIL trial.
+    (trial number, stored error or None) of each FAIL trial. With several objectives:
+    objective_names and directions (m each), objective_values (n, m), feasible (n,) whether
+    each trial's outcome constraints hold, and objective, direction those of the first;
+    quantities: each completed trial's numeric user attrs (n_bio, solid_fraction, ...).
     """
 
     name: str
@@ -68,6 +74,11 @@ class StudyTrace:
     parameter_bounds: dict = field(default_factory=dict)
     params: tuple[dict, ...] = ()
     failures: tuple[tuple[int, str | None], ...] = ()
+    objective_names: tuple[str, ...] = ()
+    directions: tuple[str, ...] = ()
+    objective_values: np.ndarray | None = None
+    feasible: np.ndarray | None = None
+    quantities: tuple[dict, ...] = ()
 
     def __post_init__(self) -> None:
         check_choice(f"{self.name}.direction", self.direction, ("maximize", "minimize"))
@@ -93,6 +104,11 @@ class StudyTrace:
     @property
     def maximize(self) -> bool:
         return self.direction == "maximize"
+
+    @property
+    def several(self) -> bool:
+        """True for a study of several objectives."""
+        return len(self.objective_names) > 1
 
     def running_best(self) -> np.ndarray:
         """Shape (n,): the best objective among trials 1..i, in the study's direction."""
@@ -202,12 +218,16 @@ def load_study(storage: str, study_name: str) -> StudyTrace:
     named = [p for p in str(attrs.get("parameters") or "").split(",") if p]
     parameters = tuple(named or parameter_bounds)
     bounds = _bounds_from_distributions(study, family)
-    direction = attrs.get("direction") or (
-        "minimize" if study.direction == optuna.study.StudyDirection.MINIMIZE else "maximize"
-    )
+    directions = tuple("minimize" if d == optuna.study.StudyDirection.MINIMIZE else "maximize"
+                       for d in study.directions)
+    direction = attrs.get("direction") or directions[0]
+    several = len(directions) > 1
+    names = tuple(part.split(":")[0] for part in str(attrs.get("objectives") or "").split(",") if part)
+    if several and len(names) != len(directions):
+        names = tuple(f"objective_{i}" for i in range(len(directions)))
     complete, failures = [], []
     for trial in study.get_trials(deepcopy=False):
-        if trial.state == optuna.trial.TrialState.COMPLETE and trial.value is not None:
+        if trial.state == optuna.trial.TrialState.COMPLETE and trial.values is not None:
             complete.append(trial)
         elif trial.state == optuna.trial.TrialState.FAIL:
             error = trial.user_attrs.get("error")
@@ -218,11 +238,12 @@ def load_study(storage: str, study_name: str) -> StudyTrace:
     nan = np.full(len(complete), np.nan)
     n_unit = np.array([float(t.params["n_unit"]) for t in complete]) if has_design else nan
     d_bar = np.array([float(t.params["d_bar"]) for t in complete]) if has_design else nan
+    values = np.array([[float(v) for v in t.values] for t in complete]).reshape(len(complete), len(directions))
     return StudyTrace(
         name=study_name,
         family=family,
         acquisition=str(attrs.get("acquisition", "unknown")),
-        objective=np.array([float(t.value) for t in complete]),
+        objective=values[:, 0],
         n_unit=np.floor(n_unit),
         n_unit_raw=n_unit,
         d_bar=d_bar,
@@ -241,6 +262,12 @@ def load_study(storage: str, study_name: str) -> StudyTrace:
         parameter_bounds=parameter_bounds,
         params=tuple(dict(t.params) for t in complete),
         failures=tuple(failures),
+        objective_names=names if several else (),
+        directions=directions if several else (),
+        objective_values=values if several else None,
+        feasible=np.array([all(v <= 0 for v in t.constraints.values()) for t in complete]) if several else None,
+        quantities=tuple({k: v for k, v in t.user_attrs.items()
+                          if isinstance(v, int | float) and not isinstance(v, bool)} for t in complete),
     )
 
 

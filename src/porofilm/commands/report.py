@@ -29,7 +29,9 @@ def report_command(
     zprofile_step: Annotated[int, typer.Option(help="Step of the z-slice counts, >= 0.")] = 12000,
     seed: Annotated[int, typer.Option(help="Seed of the GP fits.")] = 0,
 ) -> None:
-    """Turn studies (or imported traces) into figures, tables, stats.json and index.html."""
+    """Turn studies (or imported traces) into figures, tables, stats.json and index.html.
+    A study of several objectives adds its Pareto front (the designs drawn from its runs'
+    scenario), its hypervolume and the designs dominating the family's single-objective optimum."""
     from porofilm.analysis.design_space import parse_target
     from porofilm.analysis.report import build_report
     from porofilm.analysis.run_results import read_run
@@ -69,7 +71,13 @@ def report_command(
         shown = [read_run(Path(t.run_dirs[t.best_index()])) for t in traces
                  if t.size and t.run_dirs and t.run_dirs[t.best_index()]
                  and (Path(t.run_dirs[t.best_index()]) / "summary.json").is_file()]
+    geometry = None
+    several = [t for t in traces if t.several and t.is_family_study]
+    if several:
+        from porofilm.objective import family_geometry_of_runs
+
+        geometry = family_geometry_of_runs(d for t in several for d in t.run_dirs)
     stats = build_report(traces, out, target=region, characterizations=characterizations,
                          reference_runs=reference_runs, reference_traces=references, runs=shown,
-                         zprofile_step=zprofile_step, seed=seed)
+                         zprofile_step=zprofile_step, seed=seed, geometry=geometry)
     typer.echo(f"wrote {Path(out) / 'index.html'} ({len(stats['figures'])} figures)")

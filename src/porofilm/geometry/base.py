@@ -132,6 +132,24 @@ class Scaffold(ABC):
         pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
         return self.sdf(pts).reshape(nx, ny, nz)
 
+    def plane_solid(self, axis: str, position_m: float, resolution: int = 400) -> np.ndarray:
+        """Bool (n_v, n_h): True where the plane ``axis`` = ``position_m`` (m) is solid,
+        sampled at ``resolution`` cell centres along its first in-plane axis (x for the y and
+        z planes, y for the x plane) and proportionally many along the second."""
+        axes_of = {"x": (1, 2), "y": (0, 2), "z": (0, 1)}
+        if axis not in axes_of:
+            raise InputError("axis", axis, "must be one of x, y, z")
+        h_axis, v_axis = axes_of[axis]
+        box = self.box_m
+        n_h = int(resolution)
+        n_v = max(int(resolution * box[v_axis] / box[h_axis]), 2)
+        gh, gv = np.meshgrid((np.arange(n_h) + 0.5) * box[h_axis] / n_h, (np.arange(n_v) + 0.5) * box[v_axis] / n_v)
+        pts = np.zeros((gh.size, 3))
+        pts[:, h_axis] = gh.ravel()
+        pts[:, v_axis] = gv.ravel()
+        pts[:, "xyz".index(axis)] = position_m
+        return (self.sdf(pts) < 0).reshape(gh.shape)
+
     def solid_mask(self, shape, spacing_m: float) -> np.ndarray:
         """Bool (nx, ny, nz): True where the cell centre ((i+1/2) h, (j+1/2) h, (k+1/2) h) is solid."""
         return self.sample_grid(shape, spacing_m) < 0.0

@@ -124,16 +124,7 @@ def render_slice(
 
     fig, ax = plt.subplots(figsize=(6.4, 6.4 * box[v_axis] / box[h_axis] * 0.9 + 0.6))
     if scaffold is not None:
-        n_h = resolution
-        n_v = max(int(resolution * box[v_axis] / box[h_axis]), 2)
-        hs = (np.arange(n_h) + 0.5) * box[h_axis] / n_h
-        vs = (np.arange(n_v) + 0.5) * box[v_axis] / n_v
-        gh, gv = np.meshgrid(hs, vs)
-        pts = np.zeros((gh.size, 3))
-        pts[:, h_axis] = gh.ravel()
-        pts[:, v_axis] = gv.ravel()
-        pts[:, normal] = plane
-        solid = (scaffold.sdf(pts) < 0).reshape(gh.shape)
+        solid = scaffold.plane_solid(axis, plane, resolution)
         ax.imshow(np.where(solid, 0.62, 1.0), cmap="gray", vmin=0, vmax=1, origin="lower",
                   extent=(0, box[h_axis] * UM, 0, box[v_axis] * UM), interpolation="nearest")
     offset = np.abs(pos[:, normal] - plane)

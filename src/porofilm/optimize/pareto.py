@@ -43,6 +43,7 @@ from optuna.trial import FrozenTrial
 from threadpoolctl import threadpool_limits
 
 from porofilm.errors import InputError
+from porofilm.fronts import hypervolume  # noqa: F401  (measuring fronts belongs with them)
 from porofilm.optimize.constraints import Constraint
 from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate
 from porofilm.optimize.maximize import maximize_mixed
@@ -248,19 +249,3 @@ def _violation(samples: torch.Tensor, column: int) -> torch.Tensor:
     """A BoTorch outcome constraint: minus the sampled slack in ``column`` (negative where
     satisfied), shape ``samples.shape[:-1]``."""
     return -samples[..., column]
-
-
-def hypervolume(values: np.ndarray, reference_point: Sequence[float], directions: Sequence[str]) -> float:
-    """Hypervolume dominated by ``values`` (n, m) over ``reference_point`` (m,), both in the
-    objectives' own units, with ``directions`` "maximize" or "minimize" per objective; points
-    not better than the reference point in every objective add nothing."""
-    from botorch.utils.multi_objective.hypervolume import Hypervolume
-    from botorch.utils.multi_objective.pareto import is_non_dominated
-
-    signs = np.array([1.0 if d == "maximize" else -1.0 for d in directions])
-    y = torch.as_tensor(np.asarray(values, dtype=float).reshape(-1, signs.size) * signs, dtype=DTYPE)
-    ref = torch.as_tensor(np.asarray(reference_point, dtype=float) * signs, dtype=DTYPE)
-    y = y[(y > ref).all(dim=-1)]
-    if y.shape[0] == 0:
-        return 0.0
-    return float(Hypervolume(ref).compute(y[is_non_dominated(y)]))

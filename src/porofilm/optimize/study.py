@@ -51,6 +51,7 @@ from optuna.trial import FrozenTrial, TrialState
 
 from porofilm.errors import InputError
 from porofilm.evaluation import Objective
+from porofilm.fronts import non_dominated
 from porofilm.optimize.constraints import Constraint
 from porofilm.optimize.executors import InlineExecutor, Outcome, ProcessExecutor
 from porofilm.optimize.pareto import ParetoSampler, ParetoSettings
@@ -420,7 +421,7 @@ def _run(study, objective, space, sampler, executor, budget, seed, goals: _Goals
                 running=len(running),
                 best_value=goals.signs[0] * max(values) if values and not goals.several else None,
                 finished=tuple(finished),
-                front_size=_front_size(values) if goals.several else None,
+                front_size=int(non_dominated(values, ("maximize",) * len(goals.names)).sum()) if goals.several else None,
             )
         )
         finished.clear()
@@ -493,14 +494,6 @@ def _tell(study, trial, record: _Record, outcome: Outcome, goals: _Goals) -> str
         study.tell(trial.number, state=TrialState.FAIL)
         record.state = TrialState.FAIL
     return error
-
-
-def _front_size(values: list[tuple[float, ...]]) -> int:
-    """How many of the value tuples (maximized) no other one dominates."""
-    if not values:
-        return 0
-    points = np.array(values, dtype=float)
-    return sum(not np.any(np.all(points >= p, axis=1) & np.any(points > p, axis=1)) for p in points)
 
 
 def _result(study, sampler, goals: _Goals) -> OptimizationResult:

@@ -1,0 +1,107 @@
+"""A study of several objectives as figure data: its front, its hypervolume against
+evaluations, the designs on the front drawn, and those that dominate a single-objective optimum.
+
+The analysis knows no geometry: pictures of designs and the quantities of a design a study
+did not record come from a ``geometry`` object the caller passes
+(:class:`porofilm.objective.FamilyGeometry`), with ``slice(family, design)`` -> the fields of
+a :class:`DesignSlice` and ``quantities(family, design)`` -> name -> value.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from porofilm.analysis.trace import StudyTrace
+from porofilm.fronts import hypervolume_history, nadir_reference_point, non_dominated
+
+
+@dataclass(frozen=True)
+class DesignSlice:
+    """A design cut by a plane: solid (n_v, n_h) booleans (True: scaffold), extent_um
+    (h_low, h_high, v_low, v_high) of the image in um, and what the cut is (e.g. "z = 25 um")."""
+
+    solid: np.ndarray
+    extent_um: tuple[float, float, float, float]
+    plane: str
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """A single-objective study's best design: the study's name, its trial number, its design
+    and its values of the front's objectives (m,) (nan where unknown)."""
+
+    study: str
+    trial: int
+    design: dict
+    values: np.ndarray
+
+
+@dataclass(frozen=True)
+class FrontData:
+    """What the report shows of a study of several objectives.
+
+    names, directions: the m objectives; values: (n, m) of the completed trials in
+    evaluation order; trial_numbers: (n,); feasible: (n,) whether the outcome constraints
+    hold; front: indices of the feasible non-dominated trials, sorted by the first objective;
+    reference_point: (m,), the study's worst values moved 10 % of their range further out;
+    hypervolume: (n,) of the feasible trials among the first 1..n; optimum: the
+    single-objective optimum compared against (or None) and dominating: indices of the
+    trials that dominate it.
+    """
+
+    study: str
+    names: tuple[str, ...]
+    directions: tuple[str, ...]
+    values: np.ndarray
+    trial_numbers: np.ndarray
+    feasible: np.ndarray
+    front: np.ndarray
+    reference_point: np.ndarray
+    hypervolume: np.ndarray
+    optimum: Optimum | None = None
+    dominating: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+
+def dominates(a, b, directions) -> bool:
+    """Whether value row ``a`` (m,) dominates ``b`` (m,): as good in every objective and
+    better in one (False where ``b`` has a nan)."""
+    signs = np.array([1.0 if d == "maximize" else -1.0 for d in directions])
+    a, b = np.asarray(a, dtype=float) * signs, np.asarray(b, dtype=float) * signs
+    return bool(np.all(np.isfinite(b)) and np.all(a >= b) and np.any(a > b))
+
+
+def single_objective_optimum(trace: StudyTrace, names: tuple[str, ...], geometry=None) -> Optimum:
+    """The best trial of a single-objective study, with its values of ``names``: its
+    objective for the name the study optimized (N_bio for a family study), else its recorded
+    quantity, else ``geometry.quantities`` of its design, else nan."""
+    index = trace.best_index()
+    design = trace.design_of(index)
+    recorded = dict(trace.quantities[index]) if trace.quantities else {}
+    if trace.is_family_study:
+        recorded.setdefault("n_bio", float(trace.objective[index]))
+    missing = [name for name in names if name not in recorded]
+    if missing and geometry is not None:
+        known = geometry.quantities(trace.family, design)
+        recorded.update({name: known[name] for name in missing if name in known})
+    values = np.array([float(recorded.get(name, np.nan)) for name in names])
+    return Optimum(trace.name, int(trace.trial_numbers[index]), design, values)
+
+
+def front_data(trace: StudyTrace, optimum: Optimum | None = None) -> FrontData:
+    """The figure data of a study of several objectives (``trace.several``)."""
+    values = np.asarray(trace.objective_values, dtype=float)
+    directions = trace.directions
+    feasible = np.asarray(trace.feasible, dtype=bool) if trace.feasible is not None else np.ones(len(values), bool)
+    candidates = np.flatnonzero(feasible)
+    on_front = candidates[non_dominated(values[candidates], directions)] if candidates.size else candidates
+    front = on_front[np.argsort(values[on_front, 0], kind="stable")]
+    reference = nadir_reference_point(values, directions)
+    of_feasible = np.concatenate([[0.0], hypervolume_history(values[feasible], reference, directions)])
+    history = of_feasible[np.cumsum(feasible)]
+    dominating = np.zeros(0, dtype=int)
+    if optimum is not None:
+        dominating = np.array([i for i in candidates if dominates(values[i], optimum.values, directions)], dtype=int)
+    return FrontData(trace.name, trace.objective_names, directions, values, np.asarray(trace.trial_numbers),
+                     feasible, front, reference, history, optimum, dominating)

@@ -1,0 +1,58 @@
+"""Pareto fronts of several objectives: which points no other dominates, and the hypervolume.
+
+Values are (n, m) arrays in the objectives' own units with one direction ("maximize" or
+"minimize") per column. Shared by the optimizer (its samplers and loop) and the analysis
+(the report's front and hypervolume against evaluations), neither of which imports the other.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+def maximization_signs(directions: Sequence[str]) -> np.ndarray:
+    """(m,) +1 for each maximized objective, -1 for each minimized one."""
+    return np.array([1.0 if d == "maximize" else -1.0 for d in directions])
+
+
+def non_dominated(values, directions: Sequence[str]) -> np.ndarray:
+    """(n,) booleans: the rows of ``values`` (n, m) that no other row dominates (at least as
+    good in every objective and better in one); equal rows are all kept."""
+    signs = maximization_signs(directions)
+    y = np.asarray(values, dtype=float).reshape(-1, signs.size) * signs
+    return np.array([not np.any(np.all(y >= p, axis=1) & np.any(y > p, axis=1)) for p in y], dtype=bool)
+
+
+def hypervolume(values, reference_point: Sequence[float], directions: Sequence[str]) -> float:
+    """Hypervolume dominated by ``values`` (n, m) over ``reference_point`` (m,), both in the
+    objectives' own units, with ``directions`` "maximize" or "minimize" per objective; points
+    not better than the reference point in every objective add nothing."""
+    import torch
+    from botorch.utils.multi_objective.hypervolume import Hypervolume
+
+    signs = maximization_signs(directions)
+    y = np.asarray(values, dtype=float).reshape(-1, signs.size) * signs
+    ref = np.asarray(reference_point, dtype=float) * signs
+    y = y[(y > ref).all(axis=1)]
+    if y.shape[0] == 0:
+        return 0.0
+    front = y[non_dominated(y, ["maximize"] * signs.size)]
+    return float(Hypervolume(torch.as_tensor(ref, dtype=torch.float64)).compute(torch.as_tensor(front, dtype=torch.float64)))
+
+
+def hypervolume_history(values, reference_point: Sequence[float], directions: Sequence[str]) -> np.ndarray:
+    """(n,) the hypervolume of the first 1, 2, ..., n rows of ``values`` (n, m)."""
+    values = np.asarray(values, dtype=float).reshape(-1, len(directions))
+    return np.array([hypervolume(values[: i + 1], reference_point, directions) for i in range(len(values))])
+
+
+def nadir_reference_point(values, directions: Sequence[str], margin: float = 0.1) -> np.ndarray:
+    """(m,) a reference point from ``values`` (n, m): each objective's worst value moved
+    ``margin`` of its range further out (a range of 0 counts as 1)."""
+    signs = maximization_signs(directions)
+    y = np.asarray(values, dtype=float).reshape(-1, signs.size) * signs
+    span = y.max(axis=0) - y.min(axis=0)
+    span = np.where(span > 0, span, 1.0)
+    return (y.min(axis=0) - margin * span) * signs
