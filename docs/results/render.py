@@ -294,12 +294,39 @@ def bo_large_line() -> str:
             "with the blocked-design check.\n")
 
 
+def pareto_table(folder: str):
+    """The front of the study of several objectives reported in docs/results/<folder>/stats.json."""
+    def make() -> str:
+        stats = json.loads((HERE / folder / "stats.json").read_text())
+        (name, front), = stats["fronts"].items()
+        names = front["objectives"]
+        hv = front["hypervolume"]
+        marks = [c for c in (10, 20, 30, 40) if c <= len(hv)]
+        reference = ", ".join(f"{n} {_number(v, 3)}" for n, v in zip(names, front["reference_point"]))
+        lines = [f"Study `{name}`: {len(hv)} evaluations, {len(front['front'])} designs on the front. "
+                 f"Hypervolume over the reference point ({reference}): "
+                 + ", ".join(f"{hv[c - 1]:.1f} after {c}" for c in marks) + ".", "",
+                 "| trial | N_unit | D | " + " | ".join(names) + " |", "| --- | --- | --- |" + " --- |" * len(names)]
+        for row in front["front"]:
+            lines.append(f"| {row['trial']} | {row['design']['n_unit']} | {row['design']['d_bar']:.3f} | "
+                         + " | ".join(_number(row[n], 3 if abs(row[n]) < 10 else 0) for n in names) + " |")
+        optimum = front.get("optimum")
+        if optimum is not None:
+            values = ", ".join(f"{n} {_number(optimum[n], 3 if abs(optimum[n]) < 10 else 0)}" for n in names)
+            dominating = ", ".join(str(r["trial"]) for r in front["dominating_optimum"]) or "none"
+            lines += ["", f"The best design of `{optimum['study']}` (trial {optimum['trial']}: N_unit "
+                          f"{optimum['design']['n_unit']}, D {optimum['design']['d_bar']:.3f}; {values}) is "
+                          f"dominated by trials: {dominating}."]
+        return "\n".join(lines) + "\n"
+    return make
+
+
 TABLES = {"nufeb-scaffold": nufeb_scaffold_table, "quick-mechanism": designs_table("quick-mechanism"),
           "paper-scale-runs": designs_table("paper-scale"),
           "quick-reproduction": study_tables("quick"), "paper-reproduction": study_tables("paper-scale"),
           "bo-suite-reporting": bo_suite_table("reporting"), "bo-suite-tuning": bo_suite_table("tuning"),
           "bo-suite-own": bo_suite_table("own"), "bo-real-objective": bo_real_table,
-          "bo-large": bo_large_line}
+          "bo-large": bo_large_line, "pareto-quick": pareto_table("pareto-quick")}
 
 
 def render(text: str) -> str:

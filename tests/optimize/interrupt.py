@@ -31,3 +31,20 @@ def kill_mid_study(process, study_name, storage, min_complete, transient=(KeyErr
             break
     process.wait(timeout=30)
     return killed_with
+
+
+def start_script(folder, source: str, *args):
+    """Write ``source`` (its ``{tests}`` replaced by this folder) to ``folder/run_study.py`` and
+    start it with ``args`` in a subprocess that imports what this process imports; returns
+    (a function running the script again to its end with other args, the process)."""
+    import subprocess
+    import sys
+
+    script = folder / "run_study.py"
+    script.write_text(source.format(tests=os.path.dirname(__file__)))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+
+    def run_again(*again, timeout=600):
+        subprocess.run([sys.executable, str(script), *again], env=env, check=True, timeout=timeout)
+
+    return run_again, subprocess.Popen([sys.executable, str(script), *args], env=env)

@@ -1,14 +1,11 @@
 import math
-import os
-import subprocess
-import sys
 import textwrap
 
 import optuna
 import pytest
 from objectives import NumbaThreads, SlowBranin, Troublesome
 from optimize_app import optimize_app
-from interrupt import kill_mid_study
+from interrupt import kill_mid_study, start_script
 from optuna.trial import TrialState
 from typer.testing import CliRunner
 
@@ -92,17 +89,14 @@ _SCRIPT = textwrap.dedent(
 
 
 def test_resume_after_sigkill_continues_the_study_exactly(tmp_path):
-    script = tmp_path / "run_study.py"
-    script.write_text(_SCRIPT.format(tests=os.path.dirname(__file__)))
     url = f"sqlite:///{tmp_path / 'study.db'}"
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
-    process = subprocess.Popen([sys.executable, str(script), "0.4", url], env=env)
+    run_again, process = start_script(tmp_path, _SCRIPT, "0.4", url)
     killed_with = kill_mid_study(process, "resume", url, 6, transient=(KeyError, Exception))
     assert killed_with is not None, "the study should have been killed mid-way"
     before = {t.number: t for t in optuna.load_study(study_name="resume", storage=url).get_trials()}
     assert any(t.state == TrialState.RUNNING for t in before.values())
 
-    subprocess.run([sys.executable, str(script), "0.0", url], env=env, check=True, timeout=180)
+    run_again("0.0", url, timeout=180)
     after = optuna.load_study(study_name="resume", storage=url).get_trials()
     assert [t.number for t in after] == list(range(14))
     assert all(t.state == TrialState.COMPLETE for t in after)

@@ -175,26 +175,19 @@ if __name__ == "__main__":
 
 
 def test_resume_after_sigkill_gives_the_same_front(tmp_path):
-    import os
-    import subprocess
-    import sys
-
-    from interrupt import kill_mid_study
+    from interrupt import kill_mid_study, start_script
     from objectives import SlowBraninCurrin
 
     from porofilm.optimize.executors import ProcessExecutor
 
-    script = tmp_path / "run_study.py"
-    script.write_text(_SCRIPT.format(tests=os.path.dirname(__file__)))
     url = f"sqlite:///{tmp_path / 'study.db'}"
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
-    process = subprocess.Popen([sys.executable, str(script), "0.5", url], env=env)
+    run_again, process = start_script(tmp_path, _SCRIPT, "0.5", url)
     killed_with = kill_mid_study(process, "front", url, 6, transient=(KeyError, Exception), timeout_s=300.0)
     assert killed_with is not None, "the study should have been killed mid-way"
     before = optuna.load_study(study_name="front", storage=url).get_trials()
     assert any(t.state == TrialState.RUNNING for t in before)
 
-    subprocess.run([sys.executable, str(script), "0.0", url], env=env, check=True, timeout=600)
+    run_again("0.0", url)
     after = optuna.load_study(study_name="front", storage=url)
     reference = optimize(SlowBraninCurrin(), SPACE, 12, seed=4, objectives=BOTH_MINIMIZED, noisy=False, n_init=4,
                          executor=ProcessExecutor(2))
