@@ -194,3 +194,15 @@ def test_resume_after_sigkill_gives_the_same_front(tmp_path):
     assert [t.number for t in after.trials] == list(range(12))
     assert _trials(after) == _trials(reference)
     assert [(t.number, t.values) for t in after.best_trials] == [(t.number, t.values) for t in reference.front]
+
+
+def test_the_family_geometry_cuts_a_design_at_mid_material_height():
+    from porofilm.objective import FamilyGeometry
+    from porofilm.scenario import load_scenario
+
+    geometry = FamilyGeometry(load_scenario("quick"), resolution=200)
+    design = {"n_unit": 4, "d_bar": 0.5}
+    solid, extent, plane = geometry.slice("membrane", design)
+    assert solid.shape == (200, 200) and extent == pytest.approx((0.0, 20.0, 0.0, 20.0)) and plane.startswith("z = 25.0 um")
+    # a membrane's cut shows its holes: the solid share of the plane is its solid fraction
+    assert solid.mean() == pytest.approx(geometry.quantities("membrane", design)["solid_fraction"], abs=0.01)
