@@ -31,3 +31,14 @@ def test_study_on_a_loopback_dask_cluster_equals_the_local_run(loopback_cluster)
     while not outcomes:
         outcomes = executor.poll(timeout=30)
     assert outcomes[0][1].value == 1.0
+
+
+def test_a_study_of_two_objectives_on_dask_equals_the_local_run(loopback_cluster):
+    from objectives import SlowBraninCurrin
+
+    kwargs = dict(seed=3, objectives={"branin": "minimize", "currin": "minimize"}, noisy=False, n_init=4)
+    space = objective_space("branin-currin")
+    on_dask = optimize(SlowBraninCurrin(0.05), space, 7, executor=DaskExecutor(loopback_cluster), **kwargs)
+    local = optimize(SlowBraninCurrin(), space, 7, executor=ProcessExecutor(2), **kwargs)
+    assert [(t.number, t.params, t.values) for t in on_dask.trials] == [(t.number, t.params, t.values) for t in local.trials]
+    assert all(t.user_attrs["currin"] == t.values[1] for t in on_dask.trials)
