@@ -303,7 +303,8 @@ def pareto_table(folder: str):
         hv = front["hypervolume"]
         marks = [c for c in (10, 20, 30, 40) if c <= len(hv)]
         reference = ", ".join(f"{n} {_number(v, 3)}" for n, v in zip(names, front["reference_point"]))
-        lines = [f"Study `{name}`: {len(hv)} evaluations, {len(front['front'])} designs on the front. "
+        count = len(front["front"])
+        lines = [f"Study `{name}`: {len(hv)} evaluations, {count} design{'s' if count != 1 else ''} on the front. "
                  f"Hypervolume over the reference point ({reference}): "
                  + ", ".join(f"{hv[c - 1]:.1f} after {c}" for c in marks) + ".", "",
                  "| trial | N_unit | D | " + " | ".join(names) + " |", "| --- | --- | --- |" + " --- |" * len(names)]
