@@ -294,11 +294,11 @@ def bo_large_line() -> str:
             "with the blocked-design check.\n")
 
 
-def pareto_table(folder: str):
-    """The front of the study of several objectives reported in docs/results/<folder>/stats.json."""
+def pareto_table(folder: str, name: str):
+    """The front of study ``name``, of several objectives, reported in docs/results/<folder>/stats.json."""
     def make() -> str:
         stats = json.loads((HERE / folder / "stats.json").read_text())
-        (name, front), = stats["fronts"].items()
+        front = stats["fronts"][name]
         names = front["objectives"]
         hv = front["hypervolume"]
         marks = [c for c in (10, 20, 30, 40) if c <= len(hv)]
@@ -310,10 +310,10 @@ def pareto_table(folder: str):
                  "| trial | N_unit | D | " + " | ".join(names) + " |", "| --- | --- | --- |" + " --- |" * len(names)]
         for row in front["front"]:
             lines.append(f"| {row['trial']} | {row['design']['n_unit']} | {row['design']['d_bar']:.3f} | "
-                         + " | ".join(_number(row[n], 3 if abs(row[n]) < 10 else 0) for n in names) + " |")
+                         + " | ".join(_number(row[n], 0 if float(row[n]).is_integer() else 3) for n in names) + " |")
         optimum = front.get("optimum")
         if optimum is not None:
-            values = ", ".join(f"{n} {_number(optimum[n], 3 if abs(optimum[n]) < 10 else 0)}" for n in names)
+            values = ", ".join(f"{n} {_number(optimum[n], 0 if float(optimum[n]).is_integer() else 3)}" for n in names)
             dominating = ", ".join(str(r["trial"]) for r in front["dominating_optimum"]) or "none"
             lines += ["", f"The best design of `{optimum['study']}` (trial {optimum['trial']}: N_unit "
                           f"{optimum['design']['n_unit']}, D {optimum['design']['d_bar']:.3f}; {values}) is "
@@ -327,7 +327,8 @@ TABLES = {"nufeb-scaffold": nufeb_scaffold_table, "quick-mechanism": designs_tab
           "quick-reproduction": study_tables("quick"), "paper-reproduction": study_tables("paper-scale"),
           "bo-suite-reporting": bo_suite_table("reporting"), "bo-suite-tuning": bo_suite_table("tuning"),
           "bo-suite-own": bo_suite_table("own"), "bo-real-objective": bo_real_table,
-          "bo-large": bo_large_line, "pareto-quick": pareto_table("pareto-quick")}
+          "bo-large": bo_large_line, "pareto-quick": pareto_table("pareto-quick", "membrane-n_bio-solid_fraction-seed0"),
+          "pareto-quick-printable": pareto_table("pareto-quick", "membrane-printable")}
 
 
 def render(text: str) -> str:
