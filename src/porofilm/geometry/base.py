@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -62,6 +64,9 @@ class ScaffoldMetrics:
     throat_diameter_m: diameter of the largest sphere that can cross the material region
         from below to above (m); 0 when the pores are closed.
     method: "closed form" or how the numbers were estimated.
+    min_feature_m: the thinnest solid part a printer must make (m): the wall between holes,
+        a strut, a ball or the neck where two balls meet; nan where not known (voxel and mesh
+        scaffolds).
     """
 
     solid_fraction_material: float
@@ -70,6 +75,7 @@ class ScaffoldMetrics:
     wetted_area_m2: float
     throat_diameter_m: float
     method: str
+    min_feature_m: float = math.nan
 
     def as_dict(self) -> dict:
         return {
@@ -78,6 +84,7 @@ class ScaffoldMetrics:
             "porosity": self.porosity,
             "wetted_area_m2": self.wetted_area_m2,
             "throat_diameter_m": self.throat_diameter_m,
+            "min_feature_m": self.min_feature_m,
             "method": self.method,
         }
 
@@ -124,6 +131,24 @@ class Scaffold(ABC):
         gx, gy, gz = np.meshgrid(*axes, indexing="ij")
         pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
         return self.sdf(pts).reshape(nx, ny, nz)
+
+    def plane_solid(self, axis: str, position_m: float, resolution: int = 400) -> np.ndarray:
+        """Bool (n_v, n_h): True where the plane ``axis`` = ``position_m`` (m) is solid,
+        sampled at ``resolution`` cell centres along its first in-plane axis (x for the y and
+        z planes, y for the x plane) and proportionally many along the second."""
+        axes_of = {"x": (1, 2), "y": (0, 2), "z": (0, 1)}
+        if axis not in axes_of:
+            raise InputError("axis", axis, "must be one of x, y, z")
+        h_axis, v_axis = axes_of[axis]
+        box = self.box_m
+        n_h = int(resolution)
+        n_v = max(int(resolution * box[v_axis] / box[h_axis]), 2)
+        gh, gv = np.meshgrid((np.arange(n_h) + 0.5) * box[h_axis] / n_h, (np.arange(n_v) + 0.5) * box[v_axis] / n_v)
+        pts = np.zeros((gh.size, 3))
+        pts[:, h_axis] = gh.ravel()
+        pts[:, v_axis] = gv.ravel()
+        pts[:, "xyz".index(axis)] = position_m
+        return (self.sdf(pts) < 0).reshape(gh.shape)
 
     def solid_mask(self, shape, spacing_m: float) -> np.ndarray:
         """Bool (nx, ny, nz): True where the cell centre ((i+1/2) h, (j+1/2) h, (k+1/2) h) is solid."""
