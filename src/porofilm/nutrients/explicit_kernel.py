@@ -15,11 +15,17 @@ being updated once max |c_new - prev| / prev < tol over all cells (tested as
 |c_new - prev| - tol prev < 0, without a division); the iteration ends when every nutrient has
 stopped or after ``max_iterations`` sweeps.
 
-Implementation: both nutrients are updated in one pass over the cells (the reaction computed
-in the same pass from the current iterate), from one padded buffer per nutrient into a second
-one, whose ghosts are written from the first's cells; the buffers then swap, so no sweep copies
-the cells. The stencil uses tau D_cell / h^2 precomputed per cell, and the two Monod saturations
-share one division. Grids of at least
+Implementation: each nutrient has two padded buffers, separate arrays; a sweep reads one and
+writes the other's cells, then the other's ghosts from the first's cells, and they swap, so no
+sweep copies the cells. One pass updates both nutrients, the reaction computed in the same pass
+from the current iterate; once a nutrient has stopped, the pass still computes it, into its
+spare buffer, which is then left alone (a pass of one nutrient alone would cost about as much,
+and its values differed from a pass of both in the last bit, LLVM ordering the sums of its
+reassociable arithmetic differently). The convergence test counts the cells that have not
+converged (an integer sum), the stencil uses tau D_cell / h^2 precomputed per cell, and the two
+Monod saturations share one division. The kernels use numpy's error model: under Python's,
+every division tests for zero to raise, a branch that kept LLVM from vectorizing the loop over
+z (the denominators here are sums of positive constants and concentrations). Grids of at least
 ``THREADED_MIN_CELLS`` cells split the rows of x among threads (the result does not depend on
 how many).
 """
@@ -34,77 +40,86 @@ _VECTOR_MATH = {"contract", "nnan", "ninf", "nsz", "reassoc"}
 
 
 @njit(cache=True, inline="always", fastmath=_VECTOR_MATH)
-def _update(buffer, coefficient, rate, i, j, k, floor, tol):
-    """New value of one cell (i, j, k index the padded buffer) and |new - old| - tol old, which
-    is negative exactly where |new - old| / old < tol (old > 0): the convergence test without
-    a division."""
-    centre = buffer[i, j, k]
-    neighbours = (buffer[i - 1, j, k] + buffer[i + 1, j, k]) + (buffer[i, j - 1, k] + buffer[i, j + 1, k]) + (
-        buffer[i, j, k - 1] + buffer[i, j, k + 1]
+def _stencil(now, coefficient, rate, i, j, k, floor):
+    """New value of cell (i, j, k) of the padded buffer ``now``: the 7-point update, values
+    <= 0 replaced by ``floor``."""
+    centre = now[i, j, k]
+    neighbours = (now[i - 1, j, k] + now[i + 1, j, k]) + (now[i, j - 1, k] + now[i, j + 1, k]) + (
+        now[i, j, k - 1] + now[i, j, k + 1]
     )
     value = centre + coefficient * (neighbours - 6.0 * centre) + rate
-    value = value if value > 0.0 else floor
-    return value, abs(value - centre) - tol * centre
+    return value if value > 0.0 else floor
+
+
+@njit(cache=True, inline="always", fastmath=_VECTOR_MATH, error_model="numpy")
+def _growth_and_oxygen_term(s, o, ks_s, ks_o, mu_max):
+    """Monod growth rate mu_max s/(ks_s + s) o/(ks_o + o) (1/s) and o/(ks_o + o), over one
+    shared division."""
+    substrate_denominator = ks_s + s
+    oxygen_denominator = ks_o + o
+    shared = 1.0 / (substrate_denominator * oxygen_denominator)
+    oxygen_term = o * substrate_denominator * shared
+    return mu_max * (s * oxygen_denominator * shared) * oxygen_term, oxygen_term
 
 
 @njit(cache=True, inline="always", fastmath=_VECTOR_MATH)
-def _sweep_row(i, buffers, current, active, het_density, coefficients, tau, floor, tol, mu_max, ks_s, ks_o,
-               substrate_per_growth, oxygen_per_growth, maintenance, row_excess):
-    """One x row i of a sweep of the active nutrients from buffers[current[n], n] into the other
-    buffer; row_excess[n, i] receives the row's max |dc| - tol c (negative: converged there)."""
+def _unconverged(value, previous, tol):
+    """1 where |value - previous| / previous >= tol (previous > 0), else 0."""
+    return 0 if abs(value - previous) - tol * previous < 0.0 else 1
+
+
+@njit(cache=True, inline="always", fastmath=_VECTOR_MATH, error_model="numpy")
+def _row(i, s_now, o_now, s_next, o_next, s_coefficients, o_coefficients, het_density, constants):
+    """Row i of a sweep of both nutrients; returns the numbers of its cells (S, O) that have
+    not converged."""
+    tau, floor, tol, mu_max, ks_s, ks_o, substrate_per_growth, oxygen_per_growth, maintenance = constants
     ny, nz = het_density.shape[1], het_density.shape[2]
-    s_now = buffers[current[0], 0]
-    o_now = buffers[current[1], 1]
-    s_next = buffers[1 - current[0], 0]
-    o_next = buffers[1 - current[1], 1]
-    update_s = active[0]
-    update_o = active[1]
-    worst_s = -np.inf
-    worst_o = -np.inf
+    unconverged_s = 0
+    unconverged_o = 0
     for j in range(ny):
         for k in range(nz):
             x = het_density[i, j, k]
             s = s_now[i + 1, j + 1, k + 1]
             o = o_now[i + 1, j + 1, k + 1]
-            # both Monod saturations over one denominator: one division a cell
-            substrate_denominator = ks_s + s
-            oxygen_denominator = ks_o + o
-            shared = 1.0 / (substrate_denominator * oxygen_denominator)
-            oxygen_term = o * substrate_denominator * shared
-            r1 = mu_max * (s * oxygen_denominator * shared) * oxygen_term
-            if update_s:
-                value, change = _update(
-                    s_now, coefficients[0, i, j, k], -substrate_per_growth * (r1 * x) * tau, i + 1, j + 1, k + 1,
-                    floor, tol,
-                )
-                s_next[i + 1, j + 1, k + 1] = value
-                worst_s = max(worst_s, change)
-            if update_o:
-                rate = (-oxygen_per_growth * r1 * x - maintenance * oxygen_term * x) * tau
-                value, change = _update(o_now, coefficients[1, i, j, k], rate, i + 1, j + 1, k + 1, floor, tol)
-                o_next[i + 1, j + 1, k + 1] = value
-                worst_o = max(worst_o, change)
-    row_excess[0, i] = worst_s
-    row_excess[1, i] = worst_o
+            growth, oxygen_term = _growth_and_oxygen_term(s, o, ks_s, ks_o, mu_max)
+            substrate_rate = -substrate_per_growth * (growth * x) * tau
+            oxygen_rate = (-oxygen_per_growth * growth * x - maintenance * oxygen_term * x) * tau
+            new_s = _stencil(s_now, s_coefficients[i, j, k], substrate_rate, i + 1, j + 1, k + 1, floor)
+            new_o = _stencil(o_now, o_coefficients[i, j, k], oxygen_rate, i + 1, j + 1, k + 1, floor)
+            s_next[i + 1, j + 1, k + 1] = new_s
+            o_next[i + 1, j + 1, k + 1] = new_o
+            unconverged_s += _unconverged(new_s, s, tol)
+            unconverged_o += _unconverged(new_o, o, tol)
+    return unconverged_s, unconverged_o
 
 
-@njit(cache=True, fastmath=_VECTOR_MATH)
-def _fused_sweep(buffers, current, active, het_density, coefficients, tau, floor, tol, mu_max, ks_s, ks_o,
-                 substrate_per_growth, oxygen_per_growth, maintenance, row_excess):
-    """One sweep (see :func:`_sweep_row`): buffers (2, 2, nx+2, ny+2, nz+2), coefficients
-    (2, nx, ny, nz) = tau D_cell / h^2, row_excess (2, nx)."""
+@njit(cache=True, fastmath=_VECTOR_MATH, error_model="numpy")
+def _sweep(s_now, o_now, s_next, o_next, coefficients, het_density, constants):
+    """One sweep of both nutrients from s_now, o_now (nx+2, ny+2, nz+2) into the cells of
+    s_next, o_next; coefficients (2, nx, ny, nz) = tau D_cell / h^2; constants (tau, floor,
+    tol, mu_max, ks_s, ks_o, substrate_per_growth, oxygen_per_growth, maintenance). Returns the
+    numbers of cells (S, O) that have not converged."""
+    unconverged_s = 0
+    unconverged_o = 0
     for i in range(het_density.shape[0]):
-        _sweep_row(i, buffers, current, active, het_density, coefficients, tau, floor, tol, mu_max, ks_s, ks_o,
-                   substrate_per_growth, oxygen_per_growth, maintenance, row_excess)
+        row_s, row_o = _row(i, s_now, o_now, s_next, o_next, coefficients[0], coefficients[1], het_density,
+                            constants)
+        unconverged_s += row_s
+        unconverged_o += row_o
+    return unconverged_s, unconverged_o
 
 
-@njit(cache=True, parallel=True, fastmath=_VECTOR_MATH)
-def _fused_sweep_threaded(buffers, current, active, het_density, coefficients, tau, floor, tol, mu_max, ks_s,
-                          ks_o, substrate_per_growth, oxygen_per_growth, maintenance, row_excess):
-    """:func:`_fused_sweep` with the x rows split among threads."""
+@njit(cache=True, parallel=True, fastmath=_VECTOR_MATH, error_model="numpy")
+def _sweep_threaded(s_now, o_now, s_next, o_next, coefficients, het_density, constants):
+    """:func:`_sweep` with the x rows split among threads."""
+    unconverged_s = 0
+    unconverged_o = 0
     for i in prange(het_density.shape[0]):
-        _sweep_row(i, buffers, current, active, het_density, coefficients, tau, floor, tol, mu_max, ks_s, ks_o,
-                   substrate_per_growth, oxygen_per_growth, maintenance, row_excess)
+        row_s, row_o = _row(i, s_now, o_now, s_next, o_next, coefficients[0], coefficients[1], het_density,
+                            constants)
+        unconverged_s += row_s
+        unconverged_o += row_o
+    return unconverged_s, unconverged_o
 
 
 # below this many cells a sweep (~1 ns a cell) is too short to pay for a parallel region per sweep
@@ -155,38 +170,40 @@ def pseudo_time_iteration(conc, padded, het_density, diffusion, bulk, h, tau, to
     |dc/c| (2,) of each nutrient's last sweep).
     """
     n_nutrients, nx, ny, nz = conc.shape
-    buffers = np.empty((2,) + padded.shape)
-    buffers[0] = padded
-    buffers[0, :, 1:-1, 1:-1, 1:-1] = conc
+    # both buffers start as copies, so that the edges, which no sweep writes, are defined
+    buffers = ((padded[0].copy(), padded[0].copy()), (padded[1].copy(), padded[1].copy()))
+    for n in range(n_nutrients):
+        buffers[n][0][1:-1, 1:-1, 1:-1] = conc[n]
     coefficients = diffusion * (tau / (h * h))
+    het = np.ascontiguousarray(het_density)
+    constants = (tau, floor, tol, mu_max, ks_s, ks_o, substrate_per_growth, oxygen_per_growth, maintenance)
     current = np.zeros(n_nutrients, dtype=np.int64)
     active = np.ones(n_nutrients, dtype=np.bool_)
     converged = np.zeros(n_nutrients, dtype=np.bool_)
     change = np.zeros(n_nutrients)
-    row_excess = np.zeros((n_nutrients, nx))
     sweeps = 0
     threaded = nx * ny * nz >= THREADED_MIN_CELLS
     while True:
+        s_now, s_next = buffers[0][current[0]], buffers[0][1 - current[0]]
+        o_now, o_next = buffers[1][current[1]], buffers[1][1 - current[1]]
         if threaded:
-            _fused_sweep_threaded(buffers, current, active, het_density, coefficients, tau, floor, tol, mu_max,
-                                  ks_s, ks_o, substrate_per_growth, oxygen_per_growth, maintenance, row_excess)
+            unconverged = _sweep_threaded(s_now, o_now, s_next, o_next, coefficients, het, constants)
         else:
-            _fused_sweep(buffers, current, active, het_density, coefficients, tau, floor, tol, mu_max, ks_s, ks_o,
-                         substrate_per_growth, oxygen_per_growth, maintenance, row_excess)
+            unconverged = _sweep(s_now, o_now, s_next, o_next, coefficients, het, constants)
         sweeps += 1
         last = sweeps >= max_iterations
         for n in range(n_nutrients):
             if active[n]:
-                _lagged_ghosts(buffers[current[n], n], buffers[1 - current[n], n], bulk[n])
+                _lagged_ghosts(buffers[n][current[n]], buffers[n][1 - current[n]], bulk[n])
                 current[n] = 1 - current[n]
-                if row_excess[n].max() < 0.0:
+                if unconverged[n] == 0:
                     converged[n] = True
                     active[n] = False
                 if not active[n] or last:
-                    change[n] = _largest_relative_change(buffers[current[n], n], buffers[1 - current[n], n])
+                    change[n] = _largest_relative_change(buffers[n][current[n]], buffers[n][1 - current[n]])
         if converged.all() or last:
             break
     for n in range(n_nutrients):
-        padded[n] = buffers[current[n], n]
-        conc[n] = buffers[current[n], n, 1:-1, 1:-1, 1:-1]
+        padded[n] = buffers[n][current[n]]
+        conc[n] = buffers[n][current[n]][1:-1, 1:-1, 1:-1]
     return sweeps, converged, change
