@@ -30,7 +30,6 @@ from scipy.spatial import cKDTree
 
 from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, RegionsSpec, Scenario
 from porofilm.sim.kernels import forces as force_kernels
-from porofilm.sim.kernels import integrate
 from porofilm.sim.mechanics import Mechanics
 from porofilm.sim.state import ParticleState
 
@@ -80,7 +79,7 @@ def porofilm_step_seconds(
             if mechanics.needs_rebuild(state):
                 mechanics.rebuild(state)
             mechanics.compute_forces(state, update_history=True)
-            integrate.half_kick(state.velocities, state.forces, state.mass, state.count, 5.0, integration.speed_limit_m_s)
+            mechanics.half_kick(state, 5.0, integration.speed_limit_m_s)
         walls.append((time.perf_counter() - wall_start) / steps)
         cpus.append((time.process_time() - cpu_start) / steps)
         rates.append((mechanics.builds - builds_before) / steps)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from porofilm.scenario import Scenario
@@ -19,10 +20,14 @@ def largest_radii_at_start(scenario: Scenario) -> tuple[float, float]:
 class Mechanics:
     """Owns the cell list and the Verlet list; computes all forces into ``state.forces``.
 
-    The list holds pairs within r_i + r_j + reach, reach = interaction reach + Verlet skin; it is
-    rebuilt (and the particles re-sorted by cell) when asked, and whenever some particle moved
-    more than half the Verlet skin since the last build. Rebuilds depend on positions only, so a
-    resumed run rebuilds exactly where the uninterrupted one did.
+    The list holds pairs within r_i + r_j + reach, reach = interaction reach + Verlet skin, less
+    those farther than a Verlet skin beyond where their contact and adhesion end
+    (``forces.drop_pairs_out_of_reach``: in a colony about half the pairs); it is rebuilt (and
+    the particles re-sorted by cell) when asked, and whenever some particle moved more than half
+    the Verlet skin since the last build. Rebuilds depend on positions only, so a resumed run
+    rebuilds exactly where the uninterrupted one did. The binding EPS masses of the adhesion law
+    are computed at each build: masses change only in the biology step, which the run loop
+    always follows with a build.
 
     Displacements are measured only once they could matter: the sum over steps of the fastest
     drift speed times dt bounds every particle's displacement since the build, and while that
@@ -54,7 +59,9 @@ class Mechanics:
         self.block_high = np.zeros(0, dtype=np.int64)
         self.block_base = np.zeros(0, dtype=np.int64)
         self.binding = np.zeros(0)
+        self._kept = np.zeros(0, dtype=np.int64)
         self.list_builder = neighbors.NeighbourListBuilder()
+        self._one_thread = True
 
     @staticmethod
     def adhesion_cutoffs(scenario: Scenario) -> np.ndarray:
@@ -101,11 +108,23 @@ class Mechanics:
             state.reorder(order)
             keys = keys[order]
         starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
-        self.offsets, self.indices = self.list_builder.build(
+        offsets, indices = self.list_builder.build(
             positions[:n], state.radius[:n], starts, n_cells, self.box, self.periodic, reach
         )
+        if self._kept.shape[0] < n:
+            self._kept = np.zeros(state.capacity, dtype=np.int64)
+        pairs = force_kernels.drop_pairs_out_of_reach(
+            offsets, indices, positions, state.radius, state.outer_radius, state.species, self.adhesion_cutoff, n,
+            self.box, self.periodic, self.scenario.mechanics.verlet_skin_m, self._kept,
+        )
+        self.offsets, self.indices = offsets, indices[:pairs]
+        if self.binding.shape[0] < n:
+            self.binding = np.zeros(state.capacity)
+        force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
         self.reference = positions[:n].copy()
         self._lay_out_force_blocks(n)
+        # the run sets its kernel threads before each build (cpu.KernelThreads.adapt)
+        self._one_thread = numba.get_num_threads() == 1
         # a resumed run has moved since its reference, by an unknown amount
         self.travel_bound = 0.0 if reference is None else np.inf
         self._moved_sq = 0.0
@@ -128,7 +147,8 @@ class Mechanics:
         bad particles (not finite, or through a wall)."""
         half_skin = 0.5 * self.scenario.mechanics.verlet_skin_m
         measure = self.travel_bound + speed_limit * dt > half_skin
-        bad, fastest_sq, moved_sq = integrate.kick_drift(
+        kernel = integrate.kick_drift_one_thread if self._one_thread else integrate.kick_drift
+        bad, fastest_sq, moved_sq = kernel(
             state.positions, state.velocities, state.forces, state.mass, self.reference, state.count,
             half_dt, dt, speed_limit, self.box, self.periodic, measure,
         )
@@ -138,6 +158,11 @@ class Mechanics:
         self._travel_since_forces += travel
         self._moved_sq = moved_sq  # -1 when not measured: the bound rules a rebuild out
         return int(bad)
+
+    def half_kick(self, state: ParticleState, half_dt: float, speed_limit: float) -> None:
+        """The closing half kick of a step (``integrate.half_kick``)."""
+        kernel = integrate.half_kick_one_thread if self._one_thread else integrate.half_kick
+        kernel(state.velocities, state.forces, state.mass, state.count, half_dt, speed_limit)
 
     def needs_rebuild(self, state: ParticleState) -> bool:
         """Whether the list is stale: the count changed since the build, or after the last
@@ -152,9 +177,6 @@ class Mechanics:
         """Contact, adhesion, walls, anchoring, drag and scaffold contact into state.forces."""
         params = self.scenario.mechanics
         n = state.count
-        if self.binding.shape[0] < n:
-            self.binding = np.zeros(state.capacity)
-        force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
         force_kernels.particle_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
             self.binding, state.species, self.offsets, self.indices, n, self.box, self.periodic, self.list_cutoff,

@@ -30,7 +30,6 @@ from porofilm.observe.vtk_points import write_vtp
 from porofilm.scenario import Scenario, scenario_from_json
 from porofilm.sim.biology import Biology
 from porofilm.sim.checkpoint import Checkpoint, read_checkpoint, scenario_to_json, write_checkpoint
-from porofilm.sim.kernels import integrate
 from porofilm.sim.mechanics import Mechanics
 from porofilm.sim.observables import PROFILE_COLUMNS, TIMESERIES_COLUMNS, population_row, profile_rows
 from porofilm.sim.scaffold_build import scaffold_for
@@ -211,7 +210,7 @@ class Simulation:
                 threads.adapt(state.count)
                 mechanics.rebuild(state)
             mechanics.compute_forces(state, update_history=True)
-            integrate.half_kick(state.velocities, state.forces, state.mass, state.count, half_dt, limit)
+            mechanics.half_kick(state, half_dt, limit)
             self.timings["mechanics"] += time.perf_counter() - tick
             self.step = s
             self.particle_steps += state.count

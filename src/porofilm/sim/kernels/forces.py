@@ -171,6 +171,47 @@ def _row_forces(
     return fx, fy, fz
 
 
+@njit(cache=True, parallel=True, error_model="numpy")
+def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, species, adhesion_cutoff, count, box,
+                            periodic, travel, kept):
+    """Remove from the half list ``offsets`` (count+1,) / ``indices`` the pairs that
+    :func:`_pair_force` leaves at zero until their distance has shrunk by more than ``travel``
+    (m): those at least ``travel`` beyond max(r_i + r_j, min(2 (R_i + R_j), adhesion_cutoff
+    [species_i, species_j])), where contact and adhesion end. Rows keep their order; ``kept``
+    (count,) int64 is scratch. Returns the number of pairs left, in indices[:returned].
+
+    With ``travel`` the Verlet skin, no pair dropped can interact before the list is rebuilt
+    (no particle moves half the skin in between), and radii change only where it is rebuilt,
+    so the forces are those of the full list.
+    """
+    for i in prange(count):
+        first = offsets[i]
+        written = first
+        xi = positions[i, 0]
+        yi = positions[i, 1]
+        zi = positions[i, 2]
+        for q in range(first, offsets[i + 1]):
+            j = indices[q]
+            dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
+            dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
+            dz = zi - positions[j, 2]
+            outer_sum = outer_radius[i] + outer_radius[j]
+            end = max(radius[i] + radius[j], min(2.0 * outer_sum, adhesion_cutoff[species[i], species[j]]))
+            reach = (end + travel) * (1.0 + 1e-9)
+            indices[written] = j
+            written += dx * dx + dy * dy + dz * dz < reach * reach
+        kept[i] = written - first
+    total = 0
+    for i in range(count):
+        first = offsets[i]
+        offsets[i] = total
+        for q in range(kept[i]):
+            indices[total + q] = indices[first + q]
+        total += kept[i]
+    offsets[count] = total
+    return total
+
+
 MIN_BLOCK_ROWS = 2048
 """Rows of the force pass's smallest block: below two of them the pass is one block."""
 MAX_BLOCKS = 16

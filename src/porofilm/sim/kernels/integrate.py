@@ -26,14 +26,80 @@ def _kicked(velocities, forces, mass, i, half_dt, speed_limit):
     return vx, vy, vz
 
 
-@njit(cache=True, parallel=True)
-def half_kick(velocities, forces, mass, count, half_dt, speed_limit):
-    """v += half_dt f / m, then rescale v so that |v| <= speed_limit (m/s)."""
-    for i in prange(count):
+@njit(cache=True, inline="always")
+def _half_kick_range(velocities, forces, mass, first, stop, half_dt, speed_limit):
+    """:func:`half_kick` of particles first .. stop - 1."""
+    for i in range(first, stop):
         vx, vy, vz = _kicked(velocities, forces, mass, i, half_dt, speed_limit)
         velocities[i, 0] = vx
         velocities[i, 1] = vy
         velocities[i, 2] = vz
+
+
+@njit(cache=True, parallel=True)
+def half_kick(velocities, forces, mass, count, half_dt, speed_limit):
+    """v += half_dt f / m, then rescale v so that |v| <= speed_limit (m/s)."""
+    for chunk in prange(_chunks(count)):
+        _half_kick_range(velocities, forces, mass, chunk * CHUNK, min(count, (chunk + 1) * CHUNK), half_dt,
+                         speed_limit)
+
+
+@njit(cache=True)
+def half_kick_one_thread(velocities, forces, mass, count, half_dt, speed_limit):
+    """:func:`half_kick` outside a parallel region: the same values, and on one thread about
+    half the cost (4.4 against 7 ns per particle at 5700 particles)."""
+    _half_kick_range(velocities, forces, mass, 0, count, half_dt, speed_limit)
+
+
+CHUNK = 4096
+"""Particles per chunk of the parallel integrator passes."""
+
+
+@njit(cache=True, inline="always")
+def _chunks(count):
+    return max(1, (count + CHUNK - 1) // CHUNK)
+
+
+@njit(cache=True, inline="always")
+def _kick_drift_range(positions, velocities, forces, mass, reference, first, stop, half_dt, dt, speed_limit, box,
+                      periodic, measured):
+    """:func:`kick_drift` of particles first .. stop - 1: (bad particles, largest squared
+    speed, largest squared displacement if ``measured``, else 0)."""
+    length_x, length_y, length_z = box[0], box[1], box[2]
+    periodic_x, periodic_y = periodic[0], periodic[1]
+    bad = 0
+    fastest = 0.0
+    worst = 0.0
+    for i in range(first, stop):
+        vx, vy, vz = _kicked(velocities, forces, mass, i, half_dt, speed_limit)
+        velocities[i, 0] = vx
+        velocities[i, 1] = vy
+        velocities[i, 2] = vz
+        fastest = max(fastest, vx * vx + vy * vy + vz * vz)
+        x = _wrapped(positions[i, 0] + dt * vx, length_x, periodic_x)
+        y = _wrapped(positions[i, 1] + dt * vy, length_y, periodic_y)
+        z = positions[i, 2] + dt * vz
+        positions[i, 0] = x
+        positions[i, 1] = y
+        positions[i, 2] = z
+        inside = (x >= 0.0) & (x <= length_x) & (y >= 0.0) & (y <= length_y) & (z >= 0.0) & (z <= length_z)
+        bad += not inside
+        if measured:
+            dx = minimum_image(x - reference[i, 0], length_x, periodic_x)
+            dy = minimum_image(y - reference[i, 1], length_y, periodic_y)
+            dz = z - reference[i, 2]
+            worst = max(worst, dx * dx + dy * dy + dz * dz)
+    return bad, fastest, worst
+
+
+@njit(cache=True, inline="always")
+def _moved_sq(measure_displacement, measured, worst):
+    """The largest squared displacement as :func:`kick_drift` reports it."""
+    if measured:
+        return worst
+    if measure_displacement:
+        return np.inf
+    return -1.0
 
 
 @njit(cache=True, parallel=True)
@@ -53,44 +119,32 @@ def kick_drift(
     squared displacement).
     """
     measured = measure_displacement and reference.shape[0] >= count
-    size = 4096
-    chunks = max(1, (count + size - 1) // size)
+    chunks = _chunks(count)
     chunk_bad = np.zeros(chunks, dtype=np.int64)
     chunk_fastest = np.zeros(chunks)
     chunk_worst = np.zeros(chunks)
     for chunk in prange(chunks):
-        bad = 0
-        fastest = 0.0
-        worst = 0.0
-        for i in range(chunk * size, min(count, (chunk + 1) * size)):
-            vx, vy, vz = _kicked(velocities, forces, mass, i, half_dt, speed_limit)
-            velocities[i, 0] = vx
-            velocities[i, 1] = vy
-            velocities[i, 2] = vz
-            fastest = max(fastest, vx * vx + vy * vy + vz * vz)
-            x = _wrapped(positions[i, 0] + dt * vx, box[0], periodic[0])
-            y = _wrapped(positions[i, 1] + dt * vy, box[1], periodic[1])
-            z = positions[i, 2] + dt * vz
-            positions[i, 0] = x
-            positions[i, 1] = y
-            positions[i, 2] = z
-            if not (x >= 0.0 and x <= box[0] and y >= 0.0 and y <= box[1] and z >= 0.0 and z <= box[2]):
-                bad += 1
-            if measured:
-                dx = minimum_image(x - reference[i, 0], box[0], periodic[0])
-                dy = minimum_image(y - reference[i, 1], box[1], periodic[1])
-                dz = z - reference[i, 2]
-                worst = max(worst, dx * dx + dy * dy + dz * dz)
+        bad, fastest, worst = _kick_drift_range(
+            positions, velocities, forces, mass, reference, chunk * CHUNK, min(count, (chunk + 1) * CHUNK), half_dt,
+            dt, speed_limit, box, periodic, measured,
+        )
         chunk_bad[chunk] = bad
         chunk_fastest[chunk] = fastest
         chunk_worst[chunk] = worst
-    if measured:
-        moved_sq = chunk_worst.max()
-    elif measure_displacement:
-        moved_sq = np.inf
-    else:
-        moved_sq = -1.0
-    return chunk_bad.sum(), chunk_fastest.max(), moved_sq
+    return chunk_bad.sum(), chunk_fastest.max(), _moved_sq(measure_displacement, measured, chunk_worst.max())
+
+
+@njit(cache=True)
+def kick_drift_one_thread(
+    positions, velocities, forces, mass, reference, count, half_dt, dt, speed_limit, box, periodic, measure_displacement
+):
+    """:func:`kick_drift` outside a parallel region: the same values (its reductions are a count
+    and maxima), and on one thread about 0.55 of the cost (14 against 25 ns per particle)."""
+    measured = measure_displacement and reference.shape[0] >= count
+    bad, fastest, worst = _kick_drift_range(
+        positions, velocities, forces, mass, reference, 0, count, half_dt, dt, speed_limit, box, periodic, measured,
+    )
+    return bad, fastest, _moved_sq(measure_displacement, measured, worst)
 
 
 @njit(cache=True, inline="always")
