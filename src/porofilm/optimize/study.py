@@ -223,13 +223,12 @@ def optimize(
     objectives, the front).
 
     objective: ``objective(params, seed) -> float | EvaluationResult`` (porofilm.evaluation).
-    acquisition: one of :data:`~porofilm.optimize.sampler.ACQUISITIONS` (default logei); with
-        several objectives qlognehvi, the only one there.
     storage: None (in memory), an Optuna database URL, or ``journal:PATH``.
     workers: evaluations at once. With workers = 1 and no time limit the objective runs in
         this process; otherwise in local worker processes (the objective must be picklable),
         unless ``executor`` (e.g. a DaskExecutor) is given.
-    acquisition: one of ``ACQUISITIONS``; None: lognei when ``noisy``, else logei.
+    acquisition: one of :data:`~porofilm.optimize.sampler.ACQUISITIONS`; None: lognei when
+        ``noisy``, else logei; with several objectives qlognehvi, the only one there.
     direction: "maximize" (the paper's N_bio) or "minimize".
     noisy: the objective is stochastic; the reported best is the best posterior mean.
     timeout_s: an evaluation running longer becomes a FAIL trial.
