@@ -20,7 +20,7 @@ def test_demo_writes_a_report_and_resumes_without_rerunning(tmp_path):
     index = demo(tmp_path, budget=3, say=messages.append)
     assert index.exists()
     stats = json.loads((index.parent / "stats.json").read_text())
-    study = stats["studies"]["membrane-logei"]
+    study = stats["studies"]["membrane-lognei"]
     assert study["n_complete"] == 3
     assert study["max"] >= study["mean"] >= study["min"] >= 0
     growth = stats["growth_comparison"]  # the best membrane against unconfined growth
