@@ -17,6 +17,14 @@ def maximization_signs(directions: Sequence[str]) -> np.ndarray:
     return np.array([1.0 if d == "maximize" else -1.0 for d in directions])
 
 
+def dominates(a, b, directions: Sequence[str]) -> bool:
+    """Whether value row ``a`` (m,) dominates ``b`` (m,): as good in every objective and
+    better in one (False where ``b`` has a nan)."""
+    signs = maximization_signs(directions)
+    a, b = np.asarray(a, dtype=float) * signs, np.asarray(b, dtype=float) * signs
+    return bool(np.all(np.isfinite(b)) and np.all(a >= b) and np.any(a > b))
+
+
 def non_dominated(values, directions: Sequence[str]) -> np.ndarray:
     """(n,) booleans: the rows of ``values`` (n, m) that no other row dominates (at least as
     good in every objective and better in one); equal rows are all kept."""

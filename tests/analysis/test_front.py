@@ -5,7 +5,8 @@ import optuna
 import pytest
 from optuna.distributions import FloatDistribution, IntDistribution
 
-from porofilm.analysis.front import dominates, front_data, single_objective_optimum
+from porofilm.analysis.front import front_data, single_objective_optimum
+from porofilm.fronts import dominates
 from porofilm.analysis.report import build_report
 from porofilm.analysis.trace import load_study
 from porofilm.fronts import hypervolume

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from porofilm.analysis.trace import StudyTrace
-from porofilm.fronts import hypervolume_history, nadir_reference_point, non_dominated
+from porofilm.fronts import dominates, hypervolume_history, nadir_reference_point, non_dominated
 
 
 @dataclass(frozen=True)
@@ -62,14 +62,6 @@ class FrontData:
     hypervolume: np.ndarray
     optimum: Optimum | None = None
     dominating: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-
-
-def dominates(a, b, directions) -> bool:
-    """Whether value row ``a`` (m,) dominates ``b`` (m,): as good in every objective and
-    better in one (False where ``b`` has a nan)."""
-    signs = np.array([1.0 if d == "maximize" else -1.0 for d in directions])
-    a, b = np.asarray(a, dtype=float) * signs, np.asarray(b, dtype=float) * signs
-    return bool(np.all(np.isfinite(b)) and np.all(a >= b) and np.any(a > b))
 
 
 def single_objective_optimum(trace: StudyTrace, names: tuple[str, ...], geometry=None) -> Optimum:
