@@ -11,6 +11,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+MIN_RANGE = 1e-7
+"""The smallest range of an objective over a front that :func:`reference_point` scales by."""
+
 
 def maximization_signs(directions: Sequence[str]) -> np.ndarray:
     """(m,) +1 for each maximized objective, -1 for each minimized one."""
@@ -56,11 +59,20 @@ def hypervolume_history(values, reference_point: Sequence[float], directions: Se
     return np.array([hypervolume(values[: i + 1], reference_point, directions) for i in range(len(values))])
 
 
-def nadir_reference_point(values, directions: Sequence[str], margin: float = 0.1) -> np.ndarray:
-    """(m,) a reference point from ``values`` (n, m): each objective's worst value moved
-    ``margin`` of its range further out (a range of 0 counts as 1)."""
+def reference_point(values, directions: Sequence[str], margin: float = 0.1) -> np.ndarray:
+    """(m,) the reference point inferred from ``values`` (n >= 1, m) when none is given, the
+    rule of Ishibuchi et al. (2011) as BoTorch's ``infer_reference_point`` applies it: from the
+    non-dominated rows, their nadir moved ``margin`` of the front's range further out in each
+    objective (a range below 1e-7 counts as 1e-7); a front of one point moves ``margin`` of its
+    own magnitude. In the objectives' own units."""
     signs = maximization_signs(directions)
     y = np.asarray(values, dtype=float).reshape(-1, signs.size) * signs
-    span = y.max(axis=0) - y.min(axis=0)
-    span = np.where(span > 0, span, 1.0)
-    return (y.min(axis=0) - margin * span) * signs
+    if y.shape[0] == 0:
+        raise ValueError("a reference point needs at least one row of values")
+    front = y[non_dominated(y, ["maximize"] * signs.size)]
+    if front.shape[0] == 1:
+        point = front[0] - margin * np.maximum(np.abs(front[0]), MIN_RANGE)
+    else:
+        nadir = front.min(axis=0)
+        point = nadir - margin * np.maximum(front.max(axis=0) - nadir, MIN_RANGE)
+    return point * signs

@@ -6,10 +6,9 @@ import pytest
 from optuna.distributions import FloatDistribution, IntDistribution
 
 from porofilm.analysis.front import front_data, single_objective_optimum
-from porofilm.fronts import dominates
 from porofilm.analysis.report import build_report
 from porofilm.analysis.trace import load_study
-from porofilm.fronts import hypervolume
+from porofilm.fronts import dominates, hypervolume, non_dominated
 
 DISTRIBUTIONS = {"n_unit": IntDistribution(1, 15), "d_bar": FloatDistribution(0.1, 0.9)}
 # (n_unit, d_bar, n_bio, solid_fraction, n_bio >= 100 holds?)
@@ -65,8 +64,16 @@ def test_the_front_holds_the_feasible_non_dominated_trials_and_the_hypervolume_g
     directions = ["maximize", "minimize"]
     assert data.hypervolume[-1] == pytest.approx(hypervolume(feasible, data.reference_point, directions))
     assert data.hypervolume[0] == 0.0  # the first trial violates the constraint
-    # the reference point lies 10 % of each range beyond the worst value of every trial
-    assert data.reference_point == pytest.approx([50.0 - 35.0, 0.90 + 0.06])
+    # the sampler's rule: 10 % of the feasible front's range beyond its nadir
+    on_front = feasible[non_dominated(feasible, directions)]
+    span = on_front.max(axis=0) - on_front.min(axis=0)
+    assert data.reference_point == pytest.approx([on_front[:, 0].min() - 0.1 * span[0], on_front[:, 1].max() + 0.1 * span[1]])
+
+
+def test_a_reference_point_given_to_the_study_is_the_reports(storage):
+    optuna.load_study(study_name="pareto", storage=storage).set_user_attr("reference_point", "10.0,1.0")
+    data = front_data(load_study(storage, "pareto"))
+    assert list(data.reference_point) == [10.0, 1.0]
 
 
 def test_designs_dominating_the_single_objective_optimum(storage):

@@ -5,7 +5,8 @@ import torch
 from botorch.test_functions.multi_objective import BraninCurrin
 
 from porofilm.errors import InputError
-from porofilm.optimize.pareto import ParetoSampler, ParetoSettings, hypervolume
+from porofilm.fronts import hypervolume, reference_point
+from porofilm.optimize.pareto import ParetoSampler, ParetoSettings
 from porofilm.optimize.space import DesignSpace, FloatParam, IntParam
 
 BRANIN_CURRIN = BraninCurrin()
@@ -37,6 +38,27 @@ def test_hypervolume_of_known_fronts():
         2.0 + 3.0 - 1.0)
     assert hypervolume([[5.0, 2.0]], (3.0, 1.0), ["maximize", "maximize"]) == pytest.approx(2.0)
     assert hypervolume([[5.0, 2.0]], (6.0, 1.0), ["maximize", "maximize"]) == 0.0
+
+
+@pytest.mark.parametrize("rows", [1, 2, 7, 30])
+def test_inferred_reference_point_is_botorchs_rule_in_either_direction(rows):
+    from botorch.utils.multi_objective.hypervolume import infer_reference_point
+    from botorch.utils.multi_objective.pareto import is_non_dominated
+
+    y = np.random.default_rng(rows).normal(size=(rows, 3)) * [1.0, 100.0, 0.01]
+    y[-1, 2] = y[0, 2] if rows > 1 else y[-1, 2]
+    t = torch.as_tensor(y, dtype=torch.float64)
+    expected = infer_reference_point(t[is_non_dominated(t)]).numpy()
+    assert reference_point(y, ["maximize"] * 3) == pytest.approx(expected, rel=1e-12)
+    # minimizing an objective is maximizing its negative: y * signs to minimize, maximize, minimize
+    directions = ["minimize", "maximize", "minimize"]
+    signs = np.array([-1.0, 1.0, -1.0])
+    assert reference_point(y * signs, directions) == pytest.approx(expected * signs, rel=1e-12)
+
+
+def test_a_front_of_one_point_keeps_a_reference_point_below_it():
+    point = reference_point([[0.0, 5.0], [-1.0, 4.0]], ["maximize", "maximize"])
+    assert np.all(point < [0.0, 5.0]) and point[1] == pytest.approx(4.5)
 
 
 def test_branin_currin_front_is_found_in_25_evaluations():

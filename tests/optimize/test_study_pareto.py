@@ -43,6 +43,7 @@ def test_a_study_of_two_objectives_takes_its_values_by_name_and_repeats():
     assert result.best_params is None and np.isnan(result.best_value)
     attrs = result.study.user_attrs
     assert attrs["acquisition"] == "qlognehvi" and attrs["objectives"] == "branin:minimize,currin:minimize"
+    assert attrs["reference_point"] == "inferred"
     again = optimize(BenchmarkObjective("branin-currin"), SPACE, 6, seed=3, objectives=BOTH_MINIMIZED,
                      noisy=False, n_init=5)
     assert _trials(again) == _trials(result)[:6]
@@ -128,7 +129,13 @@ def test_bad_goals_are_refused(tmp_path):
     with pytest.raises(InputError, match="constraints"):
         optimize(objective, SPACE, 1, objectives=BOTH_MINIMIZED, storage=url, study_name="s",
                  constraints=[parse_constraint("currin <= 7")])
+    with pytest.raises(InputError, match="reference_point"):
+        optimize(objective, SPACE, 1, objectives=BOTH_MINIMIZED, storage=url, study_name="s",
+                 reference_point=(300.0, 14.0))
     assert len(optuna.load_study(study_name="s", storage=url).trials) == 1
+    optimize(objective, SPACE, 1, objectives=BOTH_MINIMIZED, storage=url, study_name="given", n_init=2,
+             reference_point=(300.0, 14.0))
+    assert optuna.load_study(study_name="given", storage=url).user_attrs["reference_point"] == "300.0,14.0"
 
 
 def test_a_family_objective_knows_its_geometry_before_a_run(tmp_path):

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from porofilm.analysis.trace import StudyTrace
-from porofilm.fronts import dominates, hypervolume_history, nadir_reference_point, non_dominated
+from porofilm.fronts import dominates, hypervolume_history, non_dominated, reference_point
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ class FrontData:
     names, directions: the m objectives; values: (n, m) of the completed trials in
     evaluation order; trial_numbers: (n,); feasible: (n,) whether the outcome constraints
     hold; front: indices of the feasible non-dominated trials, sorted by the first objective;
-    reference_point: (m,), the study's worst values moved 10 % of their range further out;
+    reference_point: (m,), the study's (:func:`study_reference_point`);
     hypervolume: (n,) of the feasible trials among the first 1..n; optimum: the
     single-objective optimum compared against (or None) and dominating: indices of the
     trials that dominate it.
@@ -81,6 +81,18 @@ def single_objective_optimum(trace: StudyTrace, names: tuple[str, ...], geometry
     return Optimum(trace.name, int(trace.trial_numbers[index]), design, values)
 
 
+def study_reference_point(trace: StudyTrace, values: np.ndarray) -> np.ndarray:
+    """(m,) the reference point the study's sampler was given (its ``reference_point`` attr, "X,Y,..."),
+    else the one it inferred by the same rule, :func:`porofilm.fronts.reference_point`, here
+    from ``values`` (n, m), the feasible trials' values."""
+    given = str(trace.attrs.get("reference_point") or "inferred").split(",")
+    if len(given) == len(trace.directions):
+        return np.array([float(v) for v in given])
+    if len(values) == 0:
+        return np.full(len(trace.directions), np.nan)
+    return reference_point(values, trace.directions)
+
+
 def front_data(trace: StudyTrace, optimum: Optimum | None = None) -> FrontData:
     """The figure data of a study of several objectives (``trace.several``)."""
     values = np.asarray(trace.objective_values, dtype=float)
@@ -89,7 +101,7 @@ def front_data(trace: StudyTrace, optimum: Optimum | None = None) -> FrontData:
     candidates = np.flatnonzero(feasible)
     on_front = candidates[non_dominated(values[candidates], directions)] if candidates.size else candidates
     front = on_front[np.argsort(values[on_front, 0], kind="stable")]
-    reference = nadir_reference_point(values, directions)
+    reference = study_reference_point(trace, values[feasible] if feasible.any() else values)
     of_feasible = np.concatenate([[0.0], hypervolume_history(values[feasible], reference, directions)])
     history = of_feasible[np.cumsum(feasible)]
     dominating = np.zeros(0, dtype=int)

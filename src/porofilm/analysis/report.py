@@ -299,7 +299,8 @@ def _front(trace: StudyTrace, traces: list[StudyTrace], geometry, add) -> dict:
         f"Hypervolume against evaluations: {trace.name}",
         "Hypervolume of the feasible trials so far over the reference point ("
         + ", ".join(f"{n} = {format_number(v)}" for n, v in zip(data.names, data.reference_point, strict=True))
-        + ", the worst values moved 10 % of their range further out).", "front")
+        + (", the study's" if "," in str(trace.attrs.get("reference_point", "")) else
+           ", the sampler's: 10 % of the feasible front's range beyond its nadir") + ").", "front")
 
     def row(i: int) -> dict:
         return {"trial": int(data.trial_numbers[i]), "design": trace.design_of(i),

@@ -43,7 +43,7 @@ from optuna.trial import FrozenTrial
 from threadpoolctl import threadpool_limits
 
 from porofilm.errors import InputError
-from porofilm.fronts import hypervolume  # noqa: F401  (measuring fronts belongs with them)
+from porofilm.fronts import reference_point as inferred_reference_point
 from porofilm.optimize.constraints import Constraint
 from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate
 from porofilm.optimize.maximize import maximize_mixed
@@ -70,8 +70,8 @@ class ParetoSettings:
     search (:func:`~porofilm.optimize.maximize.maximize_mixed`). mc_samples: quasi-Monte Carlo
     draws of the posterior in qLogNEHVI. noisy: learn each objective's noise (simulations);
     else interpolate. reference_point: one value per objective in the study's own units and
-    directions, the worst value still worth anything (None: 10 % of the observed range beyond
-    the observed nadir, BoTorch's ``infer_reference_point``).
+    directions, the worst value still worth anything (None: inferred from the observed front by
+    :func:`porofilm.fronts.reference_point`, the rule the report uses too).
     """
 
     n_init: int = 10
@@ -204,16 +204,12 @@ class ParetoSampler(BaseSampler):
         """The reference point in maximization signs: the settings' (times ``signs``, +1 or -1
         per objective), else inferred from the front of ``values`` (n, m), among the rows
         whose ``slacks`` (n, k) are all >= 0 when any is."""
-        from botorch.utils.multi_objective.hypervolume import infer_reference_point
-        from botorch.utils.multi_objective.pareto import is_non_dominated
-
         if self.settings.reference_point is not None:
             signs = np.ones(values.shape[1]) if signs is None else np.asarray(signs, dtype=float)
             return torch.as_tensor(signs * np.asarray(self.settings.reference_point, dtype=float), dtype=DTYPE)
         if slacks is not None and slacks.size and (slacks >= 0).all(axis=1).any():
             values = values[(slacks >= 0).all(axis=1)]
-        y = torch.as_tensor(values, dtype=DTYPE)
-        return infer_reference_point(y[is_non_dominated(y)])
+        return torch.as_tensor(inferred_reference_point(values, ["maximize"] * values.shape[1]), dtype=DTYPE)
 
     def _propose_bo(self, number, units, values, pending, signs) -> dict[str, int | float]:
         from botorch.acquisition.multi_objective.logei import qLogNoisyExpectedHypervolumeImprovement

@@ -287,7 +287,8 @@ def optimize(
                 load_if_exists=True,
                 sampler=sampler,
             )
-        _check_and_set_attrs(study, space, acquisition, seed, goals, tuple(constraints), study_attrs)
+        _check_and_set_attrs(study, space, acquisition, seed, goals, tuple(constraints), study_attrs,
+                             settings.reference_point if goals.several else None)
         with using_torch_threads(torch_threads):
             _run(study, objective, space, sampler, executor, budget, seed, goals, timeout_s, on_progress)
             return _result(study, sampler, goals)
@@ -336,7 +337,11 @@ class _KnownConstraints:
         return all(c.holds(quantities) for c in self.constraints)
 
 
-def _check_and_set_attrs(study, space, acquisition, seed, goals: _Goals, constraints, study_attrs) -> None:
+def _check_and_set_attrs(study, space, acquisition, seed, goals: _Goals, constraints, study_attrs,
+                         reference_point=None) -> None:
+    """Refuse a study whose recorded settings differ from these, then record the missing ones
+    (with several objectives also the reference point, "X,Y,..." or "inferred" when none is given,
+    which the report's hypervolume uses)."""
     directions = tuple(d.name.lower() for d in study.directions)
     if directions != goals.directions:
         if not goals.several and len(directions) == 1:
@@ -350,7 +355,9 @@ def _check_and_set_attrs(study, space, acquisition, seed, goals: _Goals, constra
     if goals.several:
         wanted["objectives"] = ",".join(f"{name}:{d}" for name, d in zip(goals.names, goals.directions, strict=True))
         wanted["constraints"] = "; ".join(str(c) for c in constraints)
-        checked += ["objectives", "constraints"]
+        wanted["reference_point"] = ("inferred" if reference_point is None
+                                     else ",".join(repr(float(v)) for v in reference_point))
+        checked += ["objectives", "constraints", "reference_point"]
     else:
         wanted["direction"] = goals.directions[0]
     existing = study.user_attrs
