@@ -94,6 +94,15 @@ def test_throat_closed_forms_and_blocking():
     assert lattice.metrics().throat_diameter_m == pytest.approx(0.3 * 5e-6)
 
 
+@pytest.mark.parametrize("family, d_values", [("membrane", (0.1, 0.5, 0.9)), ("lattice", (0.1, 0.3, 0.5)),
+                                              ("spheres", (0.5, 1.0, 1.2))])
+def test_the_throat_alone_is_the_metrics_throat(family, d_values):
+    for n_unit in (1, 7, 15):
+        for d_bar in d_values:
+            scaffold = make_scaffold(family, n_unit, d_bar)
+            assert scaffold.narrowest_throat_m() == scaffold.metrics().throat_diameter_m
+
+
 def test_throat_is_the_largest_sphere_that_crosses():
     """At the throat's centre the SDF equals half the throat diameter."""
     sc = make_scaffold("spheres", 6, 1.0)

@@ -157,7 +157,12 @@ class Scaffold(ABC):
     def blocks_cell(self, diameter_m: float) -> bool:
         """True if the narrowest throat is narrower than a cell of ``diameter_m`` (m)."""
         d = check_positive("diameter_m", diameter_m, "m")
-        return bool(self.metrics().throat_diameter_m < d)
+        return bool(self.narrowest_throat_m() < d)
+
+    def narrowest_throat_m(self) -> float:
+        """Diameter (m) of the largest sphere that can cross the material region,
+        ``metrics().throat_diameter_m``; families whose other metrics cost more give it alone."""
+        return self.metrics().throat_diameter_m
 
 
 def validate_box(box_m, material_z_m) -> tuple[tuple[float, float, float], tuple[float, float]]:

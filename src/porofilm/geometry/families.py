@@ -285,6 +285,10 @@ class Spherepacking(_Family):
         return {"sphere_radius_m": self.sphere_radius_m,
                 "void_width_m": 0.5 * self.a_m - self.sphere_radius_m}
 
+    def narrowest_throat_m(self) -> float:
+        """a (sqrt(2) - D), 0 for D >= sqrt(2) (:meth:`metrics`), without the quadrature."""
+        return max(self.a_m * (math.sqrt(2.0) - self.d_bar), 0.0)
+
     def metrics(self) -> ScaffoldMetrics:
         """Volume and area by integrating exact cross-sections over z (adaptive quadrature
         to ~1e-10 relative); throat in closed form.
@@ -337,7 +341,7 @@ class Spherepacking(_Family):
             if has_face:
                 area += section(z)
         cells = self.n_unit**2
-        throat = a * (math.sqrt(2.0) - self.d_bar)
+        throat = self.narrowest_throat_m()
         neck = a * math.sqrt(self.d_bar**2 - 1.0) if self.d_bar > 1.0 else math.inf
         return self._metrics_from(cells * volume, cells * area, throat, min(self.d_bar * a, neck))
 
