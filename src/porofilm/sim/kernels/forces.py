@@ -15,6 +15,20 @@ from porofilm.sim.kernels.neighbors import minimum_image
 
 
 @njit(cache=True, inline="always")
+def adhesion_end(outer_sum, cutoff):
+    """Where the adhesion law (fix epsadh) ends (m): min(2 (R_i + R_j), the pair's list cutoff),
+    for ``outer_sum`` R_i + R_j m and ``cutoff`` m; adhesion acts for R_i + R_j < d below it."""
+    return min(2.0 * outer_sum, cutoff)
+
+
+@njit(cache=True, inline="always")
+def interaction_end(radius_sum, outer_sum, cutoff):
+    """The distance (m) beyond which a pair feels neither contact (d < r_i + r_j,
+    ``radius_sum``) nor adhesion (:func:`adhesion_end`)."""
+    return max(radius_sum, adhesion_end(outer_sum, cutoff))
+
+
+@njit(cache=True, inline="always")
 def adhesion_mass(species, mass, eps_mass, i):
     """EPS mass that binds particle i: its own mass for an EPS particle, its shell for a HET."""
     return mass[i] if species[i] == 1 else eps_mass[i]
@@ -136,7 +150,7 @@ def _pair_force(
     contact = contact_stiffness * (radsum - d) * d_total - mi * contact_damping * mj * approach
     contact = contact if d < radsum else 0.0
     adhesion_cutoff = cutoff_het + (cutoff_eps - cutoff_het) * species[j]
-    adhesive = (d > outer_sum) & (d < min(2.0 * outer_sum, adhesion_cutoff))
+    adhesive = (d > outer_sum) & (d < adhesion_end(outer_sum, adhesion_cutoff))
     adhesion = (ei + binding[j]) * adhesion_stiffness * (outer_sum - d) * d_total
     adhesion = adhesion if adhesive else 0.0
     scale = (contact + adhesion) / (total * dsq)
@@ -176,8 +190,8 @@ def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, s
                             periodic, travel, kept):
     """Remove from the half list ``offsets`` (count+1,) / ``indices`` the pairs that
     :func:`_pair_force` leaves at zero until their distance has shrunk by more than ``travel``
-    (m): those at least ``travel`` beyond max(r_i + r_j, min(2 (R_i + R_j), adhesion_cutoff
-    [species_i, species_j])), where contact and adhesion end. Rows keep their order; ``kept``
+    (m): those at least ``travel`` beyond :func:`interaction_end` with ``adhesion_cutoff``
+    [species_i, species_j]. Rows keep their order; ``kept``
     (count,) int64 is scratch. Returns the number of pairs left, in indices[:returned].
 
     With ``travel`` the Verlet skin, no pair dropped can interact before the list is rebuilt
@@ -196,7 +210,7 @@ def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, s
             dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
             dz = zi - positions[j, 2]
             outer_sum = outer_radius[i] + outer_radius[j]
-            end = max(radius[i] + radius[j], min(2.0 * outer_sum, adhesion_cutoff[species[i], species[j]]))
+            end = interaction_end(radius[i] + radius[j], outer_sum, adhesion_cutoff[species[i], species[j]])
             reach = (end + travel) * (1.0 + 1e-9)
             indices[written] = j
             written += dx * dx + dy * dy + dz * dz < reach * reach

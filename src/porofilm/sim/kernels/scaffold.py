@@ -19,6 +19,7 @@ import math
 from numba import njit, prange
 
 from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient, sdf_and_gradient
+from porofilm.sim.kernels.forces import adhesion_end, interaction_end
 
 
 @njit(cache=True, inline="always")
@@ -122,8 +123,8 @@ def rigid_particle_scaffold_forces(
         r = radius[i]
         contact_reach = r + sphere_radius
         adhesion_from = outer_radius[i] + sphere_radius
-        adhesion_to = min(2.0 * adhesion_from, adhesion_cutoff[species[i]])
-        reach = max(contact_reach, adhesion_to)
+        adhesion_to = adhesion_end(adhesion_from, adhesion_cutoff[species[i]])
+        reach = interaction_end(contact_reach, adhesion_from, adhesion_cutoff[species[i]])
         if analytic:
             gap = _slab_gap(params, positions[i, 2])
             if gap + layer_depth >= reach:
@@ -226,8 +227,8 @@ def sphere_lattice_scaffold_forces(
         r = radius[i]
         contact_reach = r + sphere_radius
         adhesion_from = outer_radius[i] + sphere_radius
-        adhesion_to = min(2.0 * adhesion_from, adhesion_cutoff[species[i]])
-        reach = max(contact_reach, adhesion_to)
+        adhesion_to = adhesion_end(adhesion_from, adhesion_cutoff[species[i]])
+        reach = interaction_end(contact_reach, adhesion_from, adhesion_cutoff[species[i]])
         if zi + reach <= slab[0] or zi - reach >= slab[1]:
             continue
         coefficient = (binding[i] + sphere_binding_mass) * adhesion_stiffness
