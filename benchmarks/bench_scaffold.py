@@ -5,8 +5,9 @@ particle whose centre would lie inside the scaffold's solid moved out of the lis
 centres stay in the pores), for each family at the paper's optimum. The script times all the
 forces without the scaffold (contact, adhesion, walls, anchoring, drag over the half neighbour
 list) and the scaffold kernel (SDF, gradient and contact for every particle) under each contact law
-(``nufeb``: the rigid-particle layers; ``wall``: the stiff wall law) in the same process and prints
-medians and their ratio.
+(``nufeb``: sphere by sphere over the lattice points listed at a neighbour-list build, whose
+cost is printed apart; ``nufeb-layers``: the spheres' layer mean; ``wall``: the stiff wall law)
+in the same process and prints medians and their ratio.
 
     python benchmarks/bench_scaffold.py [N]
 """
@@ -60,7 +61,7 @@ def main(n: int) -> None:
     pair = median_seconds(lambda: mechanics.compute_forces(state, update_history=True))
     print(f"{n} particles; all forces without scaffold: {pair * 1e3:.2f} ms ({pair / n * 1e9:.1f} ns/particle)")
     print(f"{'scaffold':<10} {'N':>3} {'D':>5} {'law':>6} {'scaffold ms':>12} {'ns/particle':>12} "
-          f"{'vs cell-cell':>13} {'touching':>9}")
+          f"{'vs cell-cell':>13} {'touching':>9} {'list build ms':>14}")
     for (family, n_unit, d_bar), law in itertools.product(DESIGNS, ("nufeb", "nufeb-layers", "wall")):
         scaffold = make_scaffold(family, n_unit, d_bar)
         in_fluid = ParticleState.empty(n)
@@ -69,12 +70,14 @@ def main(n: int) -> None:
         law_scenario = dataclasses.replace(scenario, scaffold=dataclasses.replace(scenario.scaffold, contact=law))
         contact = ScaffoldContact(scaffold, law_scenario)
         binding = np.zeros(in_fluid.capacity)
+        reference = in_fluid.live("positions").copy()
+        build = median_seconds(lambda: contact.rebuild(in_fluid, reference), repeats=5)
         seconds = median_seconds(lambda: contact(in_fluid, binding))
         m = in_fluid.count
         touching = int(np.count_nonzero(scaffold.sdf(in_fluid.live("positions")) < in_fluid.radius[:m]))
         seconds *= n / m  # per particle of the full packing, as the cell-cell time is
         print(f"{family:<10} {n_unit:>3} {d_bar:>5} {law:>6} {seconds * 1e3:>12.2f} {seconds / n * 1e9:>12.1f} "
-              f"{100 * seconds / pair:>12.1f}% {touching:>9}")
+              f"{100 * seconds / pair:>12.1f}% {touching:>9} {build * 1e3:>14.2f}")
 
 
 if __name__ == "__main__":

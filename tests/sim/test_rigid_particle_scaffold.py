@@ -9,9 +9,10 @@ import pytest
 from porofilm.geometry import make_scaffold
 from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, MechanicsParams, RegionsSpec, Scenario, ScaffoldSpec
 from porofilm.sim.kernels.scaffold import (
+    lattice_candidates,
     lattice_columns,
+    listed_lattice_scaffold_forces,
     rigid_particle_scaffold_forces,
-    sphere_lattice_scaffold_forces,
 )
 from porofilm.sim.scaffold_contact import ScaffoldContact, scaffold_sphere_cells, scaffold_sphere_lattice
 from porofilm.sim.simulation import Simulation
@@ -104,16 +105,41 @@ def test_sphere_lattice_law_is_the_pair_sum_over_the_solid_spheres():
         np.column_stack([rng.uniform(-0.3e-6, 0.3e-6, 40) % 25e-6, rng.uniform(0, 25e-6, 40), np.full(40, 5.6e-6)]),
     ])
     inner, outer, binding = 0.55e-6, 0.65e-6, 1.5e-17
-    forces = np.zeros((len(cells), 3))
-    sphere_lattice_scaffold_forces(
-        cells, np.zeros(len(cells), dtype=np.int64), np.full(len(cells), inner), np.full(len(cells), outer), np.full(len(cells), binding), len(cells),
-        lattice, lattice_columns(lattice), np.array([0.0, box[2]]), np.array(box), np.array([True, True, False]), SPHERE_RADIUS, SPACING,
-        SPHERES.particle_mass_kg, mechanics.contact_stiffness_n_m, mechanics.adhesion_stiffness_per_s2,
-        np.full(2, inner + SPHERE_RADIUS + mechanics.neighbour_skin_m), forces,
-    )
+    cutoff = np.full(2, inner + SPHERE_RADIUS + mechanics.neighbour_skin_m)
     expected = np.array([pair_sum_force(c, inner, outer, binding, mechanics, centres) for c in cells])
     assert np.abs(expected).max() > 0
-    assert forces == pytest.approx(expected, rel=1e-9, abs=1e-12 * np.abs(expected).max())
+    # listed at the cells' positions, and listed 0.09 um away (less than half the 0.2 um Verlet
+    # skin), some of them across the periodic seam since
+    displacement = rng.normal(size=cells.shape)
+    displacement *= 0.09e-6 / np.linalg.norm(displacement, axis=1)[:, None]
+    wrap = np.array([box[0], box[1], np.inf])
+    built_away = (cells + displacement) % wrap
+    assert np.any(np.abs(built_away[:, :2] - cells[:, :2] % wrap[:2]) > box[0] / 2)
+    for reference in (cells % wrap, built_away):
+        forces = listed_forces(cells % wrap, reference, inner, outer, binding, lattice, box, cutoff,
+                               mechanics.verlet_skin_m, mechanics)
+        assert forces == pytest.approx(expected, rel=1e-9, abs=1e-12 * np.abs(expected).max())
+
+
+def listed_forces(cells, reference, inner, outer, binding, lattice, box, cutoff, skin, mechanics):
+    """The sphere-by-sphere law over the candidates listed from ``reference`` positions."""
+    n = len(cells)
+    species = np.zeros(n, dtype=np.int64)
+    inner_radius, outer_radius = np.full(n, inner), np.full(n, outer)
+    columns, slab, periodic = lattice_columns(lattice), np.array([0.0, box[2]]), np.array([True, True, False])
+    starts = np.zeros(n + 1, dtype=np.int64)
+    arguments = (reference, species, inner_radius, outer_radius, n, lattice, columns, slab, np.array(box), periodic,
+                 SPHERE_RADIUS, SPACING, cutoff, skin, starts)
+    lattice_candidates(*arguments, np.zeros((0, 3)), False)
+    points = np.zeros((starts[n], 3))
+    lattice_candidates(*arguments, points, True)
+    forces = np.zeros((n, 3))
+    listed_lattice_scaffold_forces(
+        cells, species, inner_radius, outer_radius, np.full(n, binding), n, starts,
+        points, reference, np.array(box), SPHERE_RADIUS, SPHERES.particle_mass_kg,
+        mechanics.contact_stiffness_n_m, mechanics.adhesion_stiffness_per_s2, cutoff, forces,
+    )
+    return forces
 
 
 def test_layer_law_repels_in_contact_and_attracts_in_the_adhesion_shell():

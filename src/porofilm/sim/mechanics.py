@@ -122,6 +122,8 @@ class Mechanics:
             self.binding = np.zeros(state.capacity)
         force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
         self.reference = positions[:n].copy()
+        if self.scaffold_kernel is not None:
+            self.scaffold_kernel.rebuild(state, self.reference)
         self._lay_out_force_blocks(n)
         # the run sets its kernel threads before each build (cpu.KernelThreads.adapt)
         self._one_thread = numba.get_num_threads() == 1

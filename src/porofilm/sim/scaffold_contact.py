@@ -6,11 +6,12 @@ import numpy as np
 
 from porofilm.scenario import Scenario
 from porofilm.sim.kernels.scaffold import (
+    lattice_candidates,
     lattice_columns,
+    listed_lattice_scaffold_forces,
     project_out_of_solid,
     rigid_particle_scaffold_forces,
     scaffold_forces,
-    sphere_lattice_scaffold_forces,
 )
 from porofilm.sim.mechanics import largest_radii_at_start
 from porofilm.sim.state import ParticleState
@@ -54,6 +55,29 @@ class ScaffoldContact:
             else:
                 self.lattice_slab = np.array([np.inf, -np.inf])
         self.signed_distance = np.zeros(0)
+        self.candidate_starts = np.zeros(1, dtype=np.int64)
+        self.candidate_points = np.zeros((0, 3))
+        self.reference = np.zeros((0, 3))
+
+    def rebuild(self, state: ParticleState, reference: np.ndarray) -> None:
+        """At a neighbour-list build: list, for the sphere-by-sphere law, the lattice points each
+        particle may meet before the next build (``kernels.scaffold.lattice_candidates``, within
+        reach plus the Verlet skin of ``reference`` (count, 3) m, the positions of the build)."""
+        if self.law != "nufeb":
+            return
+        n = state.count
+        if self.candidate_starts.shape[0] < n + 1:
+            self.candidate_starts = np.zeros(state.capacity + 1, dtype=np.int64)
+        arguments = (reference, state.species, state.radius, state.outer_radius, n, self.lattice, self.lattice_columns,
+                     self.lattice_slab, self.box, self.periodic, 0.5 * self.spheres.particle_diameter_m,
+                     self.spheres.particle_spacing_m, self.adhesion_cutoff, self.mechanics.verlet_skin_m,
+                     self.candidate_starts)
+        lattice_candidates(*arguments, self.candidate_points, False)
+        total = int(self.candidate_starts[n])
+        if self.candidate_points.shape[0] < total:
+            self.candidate_points = np.zeros((int(1.25 * total), 3))
+        lattice_candidates(*arguments, self.candidate_points, True)
+        self.reference = reference
 
     def __call__(self, state: ParticleState, binding: np.ndarray) -> None:
         """Add the scaffold's force on every live particle to ``state.forces``; ``binding``
@@ -76,11 +100,11 @@ class ScaffoldContact:
                 m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces, self.signed_distance,
             )
         else:
-            sphere_lattice_scaffold_forces(
-                state.positions, state.species, state.radius, state.outer_radius, binding, state.count, self.lattice,
-                self.lattice_columns, self.lattice_slab, self.box, self.periodic, 0.5 * spheres.particle_diameter_m,
-                spheres.particle_spacing_m, spheres.particle_mass_kg, m.contact_stiffness_n_m,
-                m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces,
+            listed_lattice_scaffold_forces(
+                state.positions, state.species, state.radius, state.outer_radius, binding, state.count,
+                self.candidate_starts, self.candidate_points, self.reference, self.box,
+                0.5 * spheres.particle_diameter_m, spheres.particle_mass_kg,
+                m.contact_stiffness_n_m, m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces,
             )
 
     def project_out(self, state: ParticleState, box: np.ndarray) -> int:

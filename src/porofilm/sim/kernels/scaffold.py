@@ -1,15 +1,17 @@
 """Cell-scaffold contact through the scaffold's signed distance function (SPEC section 5).
 
-Two laws, chosen by ``[scaffold] contact``:
+Three laws, chosen by ``[scaffold] contact``:
 
+- ``nufeb`` (:func:`listed_lattice_scaffold_forces`): the seed study's scaffold, rigid spheres
+  of radius r_s on a cubic lattice of spacing h filling the solid, meeting cells through NUFEB's
+  particle-particle laws (pair gran/hooke contact on the inner radii, fix epsadh adhesion on the
+  outer radii) sphere by sphere, over the lattice points each particle may meet, listed at each
+  neighbour-list build (:func:`lattice_candidates`);
+- ``nufeb-layers`` (:func:`rigid_particle_scaffold_forces`): the same spheres smeared over the
+  planes parallel to the surface in which they lie (see that function);
 - ``wall`` (:func:`scaffold_forces`): a particle whose signed distance s to the solid is below
   its inner radius r feels the wall contact force of the z walls along the SDF gradient g (unit,
   pointing into the fluid): F = (k_w (r - s) - m gamma_w (v . g)) g.
-- ``nufeb`` (:func:`rigid_particle_scaffold_forces`): the seed study's scaffold, rigid spheres
-  of radius r_s on a cubic lattice of spacing h filling the solid, meeting cells through NUFEB's
-  particle-particle laws (pair gran/hooke contact on the inner radii, fix epsadh adhesion on the
-  outer radii), with the spheres smeared over the planes parallel to the surface in which they
-  lie (see that function).
 """
 
 from __future__ import annotations
@@ -199,80 +201,121 @@ def _lattice_point(a, n, spacing, length, periodic):
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def sphere_lattice_scaffold_forces(
-    positions, species, radius, outer_radius, binding, count, occupied, columns, slab, box, periodic, sphere_radius,
-    spacing, sphere_binding_mass, contact_stiffness, adhesion_stiffness, adhesion_cutoff, forces,
+def lattice_candidates(
+    positions, species, radius, outer_radius, count, occupied, columns, slab, box, periodic, sphere_radius, spacing,
+    adhesion_cutoff, margin, starts, points, fill,
 ):
-    """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, sphere by sphere.
+    """The sphere-lattice points each particle may meet before the next list build, for
+    :func:`listed_lattice_scaffold_forces`, in the order x column, y column, z ascending.
 
-    The scaffold is spheres of radius ``sphere_radius`` (m) at the lattice points
-    ((i + 1/2) h, (j + 1/2) h, (k + 1/2) h), h = ``spacing`` (m), flagged in ``occupied``
-    (n_x, n_y, n_z) bool (the points inside the solid). Each sphere within reach acts on a cell
-    with NUFEB's pair laws, as in ``forces._pair_force``: contact k_n (r + r_s - d) on inner
-    radii, adhesion -(e + e_s) k_e (d - R - r_s) for R + r_s < d < min(2 (R + r_s),
-    ``adhesion_cutoff[species]``), with ``sphere_binding_mass`` e_s (kg) and the cell's
-    ``binding`` e (kg);
-    normal damping is left out as in :func:`rigid_particle_scaffold_forces`. ``columns``
-    (n_x, n_y, 2) int64: each lattice column's first and one-past-last occupied z index
-    (:func:`lattice_columns`); only the points of a column within the cell's reach and that
-    range are visited, so empty columns (a membrane's holes) cost nothing. ``slab`` (2,) m: the
-    z range holding every occupied point's sphere (cells farther from it are skipped); x and y
-    wrap where ``periodic``.
+    The lattice: spheres of radius ``sphere_radius`` (m) at the points ((i + 1/2) h,
+    (j + 1/2) h, (k + 1/2) h), h = ``spacing`` (m), flagged in ``occupied`` (n_x, n_y, n_z) bool
+    (the points inside the solid); ``columns`` (n_x, n_y, 2) int64 each column's first and
+    one-past-last occupied z index (:func:`lattice_columns`), so that empty columns (a membrane's
+    holes) cost nothing; ``slab`` (2,) m the z range holding every occupied point's sphere; x and y
+    wrap where ``periodic``. A point is kept when it lies within the particle's reach (contact
+    r + r_s or adhesion, :func:`porofilm.sim.kernels.forces.interaction_end`) plus ``margin`` (m): with ``margin`` the Verlet skin, a point left out stays out of
+    reach until the next build, where radii change and no particle has moved half the skin.
+    Called twice: with ``fill`` False it counts, writing ``starts`` (count + 1,) int64 as the
+    running sums; with ``fill`` True it writes each kept point's centre into ``points``
+    (total, 3) m, at the periodic image nearest the particle's position then.
     """
     n_x, n_y = occupied.shape[0], occupied.shape[1]
+    kept = starts[1:]
     for i in prange(count):
         xi = positions[i, 0]
         yi = positions[i, 1]
+        zi = positions[i, 2]
+        adhesion_from = outer_radius[i] + sphere_radius
+        reach = interaction_end(radius[i] + sphere_radius, adhesion_from, adhesion_cutoff[species[i]]) + margin
+        written = starts[i] if fill else 0
+        if zi + reach > slab[0] and zi - reach < slab[1]:
+            span = int(math.ceil(reach / spacing))
+            cx = int(math.floor(xi / spacing))
+            cy = int(math.floor(yi / spacing))
+            # the layers within reach, one more each way (the distance test decides)
+            lowest = int(math.floor((zi - reach) / spacing - 0.5))
+            highest = int(math.floor((zi + reach) / spacing - 0.5)) + 2
+            for a in range(cx - span, cx + span + 1):
+                ia, px = _lattice_point(a, n_x, spacing, box[0], periodic[0])
+                if ia < 0:
+                    continue
+                dx = xi - px
+                if abs(dx) >= reach:
+                    continue
+                for b in range(cy - span, cy + span + 1):
+                    ib, py = _lattice_point(b, n_y, spacing, box[1], periodic[1])
+                    if ib < 0:
+                        continue
+                    dy = yi - py
+                    lateral = dx * dx + dy * dy
+                    if lateral >= reach * reach:
+                        continue
+                    for c in range(max(columns[ia, ib, 0], lowest), min(columns[ia, ib, 1], highest)):
+                        dz = zi - (c + 0.5) * spacing
+                        if not occupied[ia, ib, c] or lateral + dz * dz >= reach * reach:
+                            continue
+                        if fill:
+                            points[written, 0] = px
+                            points[written, 1] = py
+                            points[written, 2] = (c + 0.5) * spacing
+                        written += 1
+        if not fill:
+            kept[i] = written
+    if not fill:
+        starts[0] = 0
+        for i in range(count):
+            starts[i + 1] += starts[i]
+
+
+@njit(cache=True, parallel=True, fastmath={"contract"})
+def listed_lattice_scaffold_forces(
+    positions, species, radius, outer_radius, binding, count, starts, points, reference, box,
+    sphere_radius, sphere_binding_mass, contact_stiffness, adhesion_stiffness, adhesion_cutoff, forces,
+):
+    """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, sphere by sphere,
+    over the points :func:`lattice_candidates` listed at the last build (``starts``, ``points``;
+    ``reference`` (count, 3) m the positions then).
+
+    Each sphere within reach acts on a cell with NUFEB's pair laws, as in
+    ``forces._pair_force``: contact k_n (r + r_s - d) on inner radii, adhesion -(e + e_s) k_e
+    (d - R - r_s) for R + r_s < d < min(2 (R + r_s), ``adhesion_cutoff[species]``), with
+    ``sphere_binding_mass`` e_s (kg) and the cell's ``binding`` e (kg); normal damping is left out
+    as in :func:`rigid_particle_scaffold_forces`. Listed points out of reach add exactly 0. A
+    particle that crossed a periodic side since the build (its x or y differs from the reference
+    by more than half the box) is taken back across it.
+    """
+    for i in prange(count):
+        first = starts[i]
+        last = starts[i + 1]
+        if first == last:
+            continue
+        # back to the side of the box the particle was on at the build
+        xi = positions[i, 0] - box[0] * round((positions[i, 0] - reference[i, 0]) / box[0])
+        yi = positions[i, 1] - box[1] * round((positions[i, 1] - reference[i, 1]) / box[1])
         zi = positions[i, 2]
         r = radius[i]
         contact_reach = r + sphere_radius
         adhesion_from = outer_radius[i] + sphere_radius
         adhesion_to = adhesion_end(adhesion_from, adhesion_cutoff[species[i]])
         reach = interaction_end(contact_reach, adhesion_from, adhesion_cutoff[species[i]])
-        if zi + reach <= slab[0] or zi - reach >= slab[1]:
-            continue
         coefficient = (binding[i] + sphere_binding_mass) * adhesion_stiffness
-        span = int(math.ceil(reach / spacing))
-        cx = int(math.floor(xi / spacing))
-        cy = int(math.floor(yi / spacing))
         fx = 0.0
         fy = 0.0
         fz = 0.0
-        for a in range(cx - span, cx + span + 1):
-            ia, px = _lattice_point(a, n_x, spacing, box[0], periodic[0])
-            if ia < 0:
-                continue
-            dx = xi - px
-            if abs(dx) >= reach:
-                continue
-            for b in range(cy - span, cy + span + 1):
-                ib, py = _lattice_point(b, n_y, spacing, box[1], periodic[1])
-                if ib < 0:
-                    continue
-                dy = yi - py
-                lateral = dx * dx + dy * dy
-                if lateral >= reach * reach:
-                    continue
-                half_height = math.sqrt(reach * reach - lateral) / spacing
-                first = max(columns[ia, ib, 0], int(math.floor(zi / spacing - 0.5 - half_height)))
-                last = min(columns[ia, ib, 1], int(math.floor(zi / spacing - 0.5 + half_height)) + 1)
-                for c in range(first, last):
-                    if not occupied[ia, ib, c]:
-                        continue
-                    dz = zi - (c + 0.5) * spacing
-                    dsq = dx * dx + dy * dy + dz * dz
-                    if dsq >= reach * reach:
-                        continue
-                    d = math.sqrt(dsq)
-                    magnitude = 0.0
-                    if d < contact_reach:
-                        magnitude = contact_stiffness * (contact_reach - d)
-                    elif d > adhesion_from and d < adhesion_to:
-                        magnitude = -coefficient * (d - adhesion_from)
-                    scale = magnitude / d
-                    fx += scale * dx
-                    fy += scale * dy
-                    fz += scale * dz
+        for q in range(first, last):
+            dx = xi - points[q, 0]
+            dy = yi - points[q, 1]
+            dz = zi - points[q, 2]
+            dsq = dx * dx + dy * dy + dz * dz
+            d = math.sqrt(dsq)
+            # selected, not branched on: which law applies is as good as random from point to point
+            contact = contact_stiffness * (contact_reach - d) if d < contact_reach else 0.0
+            adhesion = -coefficient * (d - adhesion_from) if (d > adhesion_from) & (d < adhesion_to) else 0.0
+            scale = (contact + adhesion) / d if dsq < reach * reach else 0.0
+            fx += scale * dx
+            fy += scale * dy
+            fz += scale * dz
         forces[i, 0] += fx
         forces[i, 1] += fy
         forces[i, 2] += fz
