@@ -214,8 +214,9 @@ def lattice_candidates(
     one-past-last occupied z index (:func:`lattice_columns`), so that empty columns (a membrane's
     holes) cost nothing; ``slab`` (2,) m the z range holding every occupied point's sphere; x and y
     wrap where ``periodic``. A point is kept when it lies within the particle's reach (contact
-    r + r_s or adhesion, :func:`porofilm.sim.kernels.forces.interaction_end`) plus ``margin`` (m): with ``margin`` the Verlet skin, a point left out stays out of
-    reach until the next build, where radii change and no particle has moved half the skin.
+    r + r_s or adhesion, ``forces.interaction_end``) plus ``margin`` (m): with ``margin`` the
+    Verlet skin, a point left out stays out of reach until the next build, since radii change
+    only where there is one and no particle moves half the skin in between.
     Called twice: with ``fill`` False it counts, writing ``starts`` (count + 1,) int64 as the
     running sums; with ``fill`` True it writes each kept point's centre into ``points``
     (total, 3) m, at the periodic image nearest the particle's position then.
