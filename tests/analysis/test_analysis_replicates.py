@@ -1,4 +1,7 @@
-"""Table 1 counts a run shared by two studies (same design, same seed) once."""
+"""Table 1: the optimizers' best design, with a run shared by two studies (same design, same
+seed) counted once."""
+
+import dataclasses
 
 import numpy as np
 
@@ -7,11 +10,11 @@ from porofilm.analysis.figure_data import best_designs_table
 from porofilm.analysis.trace import StudyTrace
 
 
-def _trace(name, values, seeds):
+def _trace(name, values, seeds, d_bar=0.5):
     n = len(values)
     return StudyTrace(
         name=name, family="membrane", acquisition=name, objective=np.array(values, dtype=float),
-        n_unit=np.full(n, 4), n_unit_raw=np.full(n, 4.0), d_bar=np.full(n, 0.5),
+        n_unit=np.full(n, 4), n_unit_raw=np.full(n, 4.0), d_bar=np.full(n, d_bar),
         bounds=family_bounds("membrane"), seeds=tuple(seeds), run_dirs=(None,) * n,
     )
 
@@ -23,3 +26,14 @@ def test_shared_runs_are_one_replicate():
     assert row["replicates_n"] == 3
     assert sorted(row["replicates_seeds"]) == [1, 2, 3]
     assert row["replicates_mean"] == np.mean([100.0, 110.0, 120.0])
+
+
+def test_a_sweep_point_beating_the_optimizers_is_not_table_1s_design():
+    study = _trace("ei", [100.0, 110.0], [1, 2])
+    sweep = dataclasses.replace(_trace("sweep", [150.0], [0], d_bar=0.7), kind="characterization")
+    replicates = dataclasses.replace(_trace("replicates", [90.0, 95.0], [7, 8]), kind="characterization")
+    row = best_designs_table([study, sweep, replicates], [])["rows"][0]
+    assert (row["d_bar"], row["best"]) == (0.5, 110.0)
+    assert row["replicates_n"] == 4  # the replicates' runs of that design count too
+    only_sweeps = best_designs_table([sweep], [])["rows"][0]
+    assert (only_sweeps["d_bar"], only_sweeps["best"]) == (0.7, 150.0)

@@ -189,8 +189,10 @@ def characterization_data(sweep_trace: StudyTrace, surface: FittedSurface | None
 
 def best_designs_table(traces: list[StudyTrace], reference_runs: list[RunOutput],
                        reference_traces: list[StudyTrace] = ()) -> dict:
-    """Figure 6 / Table 1. Per scaffold family the best sampled design over all its studies
-    (in the studies' direction), with every run of that same design (replicates: seeds, mean,
+    """Figure 6 / Table 1. Per scaffold family the best design its optimization studies sampled
+    (in the studies' direction; over its characterization sweeps only when it has no
+    optimization study: the design whose replicates ``reproduce`` runs), with every run of that
+    same design in any of its studies (replicates: seeds, mean,
     spread), against unconfined growth (reference runs' n_bio and unconfined studies'
     objectives). improvement_percent compares the best design's mean with the unconfined mean
     (None when that mean is 0); difference: the difference of means with its 95 % interval
@@ -208,7 +210,7 @@ def best_designs_table(traces: list[StudyTrace], reference_runs: list[RunOutput]
     rows = []
     for family, studies in sorted(by_family.items()):
         best = None
-        for t in studies:
+        for t in [t for t in studies if t.kind != "characterization"] or studies:
             i = t.best_index()
             value = float(t.objective[i])
             if best is None or (value > best[0] if t.maximize else value < best[0]):
