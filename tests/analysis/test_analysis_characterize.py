@@ -60,6 +60,27 @@ def test_failed_runs_are_recorded_and_skipped(tmp_path):
     assert trace.size == 1 and trace.n_failed == 2 and trace.objective[0] == pytest.approx(300.0)
 
 
+def test_a_sweep_called_again_runs_only_what_it_lacks(tmp_path):
+    storage = f"sqlite:///{tmp_path / 'c.db'}"
+    calls = []
+
+    def counted(params, seed):
+        calls.append((params["d_bar"], seed))
+        if params["d_bar"] < 0.25 and len(calls) <= 2:
+            raise RuntimeError("first try fails")
+        return 1000.0 * params["d_bar"] + seed
+
+    sweep = ("d_bar", [0.2, 0.3])
+    characterize(counted, "membrane", {"n_unit": 15}, sweep, storage, "m", seed=0, replicates=2)
+    assert len(calls) == 4
+    # again, as the control sweep and a line through the best design along it are: only the
+    # two failed runs are run again, and every run is held once
+    study = characterize(counted, "membrane", {"n_unit": 15}, sweep, storage, "m", seed=0, replicates=2)
+    assert calls[4:] == [(0.2, 0), (0.2, 1)]
+    complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    assert sorted((t.params["d_bar"], t.user_attrs["seed"]) for t in complete) == [(0.2, 0), (0.2, 1), (0.3, 0), (0.3, 1)]
+
+
 @pytest.mark.parametrize(
     ("fixed", "sweep", "match"),
     [

@@ -50,7 +50,9 @@ def characterize(objective: Objective, family: str, fixed: Mapping[str, float],
     ``executor``: None runs the designs one after the other in this process; an executor of
     ``porofilm.optimize.executors`` (submit / poll / capacity) runs ``capacity`` of them at
     once. Trials are stored in design order either way, and every run's seed is fixed by its
-    replicate, so the study is the same whatever the executor."""
+    replicate, so the study is the same whatever the executor. A run the study already holds
+    as COMPLETE (same design, same seed) is not run or recorded again, so a sweep called twice,
+    or resumed, holds each run once; FAIL trials are run again."""
     import optuna
     from optuna.distributions import FloatDistribution, IntDistribution
 
@@ -70,7 +72,10 @@ def characterize(objective: Objective, family: str, fixed: Mapping[str, float],
              "seed": seed, "direction": "maximize"}
     for key, value in attrs.items():
         study.set_user_attr(key, value)
-    runs = [(design, replicate) for design in designs for replicate in range(replicates)]
+    recorded = {(int(t.params["n_unit"]), float(t.params["d_bar"]), t.user_attrs.get("seed"))
+                for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))}
+    runs = [(design, replicate) for design in designs for replicate in range(replicates)
+            if (int(design["n_unit"]), float(design["d_bar"]), seed + replicate) not in recorded]
     if executor is None:
         outcomes = (_run_here(objective, design, seed + replicate) for design, replicate in runs)
     else:
