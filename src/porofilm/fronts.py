@@ -76,3 +76,17 @@ def reference_point(values, directions: Sequence[str], margin: float = 0.1) -> n
         nadir = front.min(axis=0)
         point = nadir - margin * np.maximum(front.max(axis=0) - nadir, MIN_RANGE)
     return point * signs
+
+
+def recorded_reference_point(point: Sequence[float] | None) -> str:
+    """How a study records its reference point (a user attr): "X,Y,..." in the objectives' units,
+    or "inferred" when none was given (:func:`reference_point` then)."""
+    return "inferred" if point is None else ",".join(repr(float(v)) for v in point)
+
+
+def given_reference_point(recorded, m: int) -> np.ndarray | None:
+    """(m,) the point a study recorded with :func:`recorded_reference_point`, or None when it
+    was inferred (or the record is missing or not m numbers)."""
+    parts = str(recorded or "inferred").split(",")
+    return np.array([float(v) for v in parts]) if len(parts) == m and recorded != "inferred" else None
+

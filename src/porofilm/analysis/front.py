@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from porofilm.analysis.trace import StudyTrace
-from porofilm.fronts import dominates, hypervolume_history, non_dominated, reference_point
+from porofilm.fronts import dominates, given_reference_point, hypervolume_history, non_dominated, reference_point
 
 
 @dataclass(frozen=True)
@@ -85,9 +85,9 @@ def study_reference_point(trace: StudyTrace, values: np.ndarray) -> np.ndarray:
     """(m,) the reference point the study's sampler was given (its ``reference_point`` attr, "X,Y,..."),
     else the one it inferred by the same rule, :func:`porofilm.fronts.reference_point`, here
     from ``values`` (n, m), the feasible trials' values."""
-    given = str(trace.attrs.get("reference_point") or "inferred").split(",")
-    if len(given) == len(trace.directions):
-        return np.array([float(v) for v in given])
+    given = given_reference_point(trace.attrs.get("reference_point"), len(trace.directions))
+    if given is not None:
+        return given
     if len(values) == 0:
         return np.full(len(trace.directions), np.nan)
     return reference_point(values, trace.directions)

@@ -35,6 +35,7 @@ from porofilm.analysis.statistics import compare_studies, sample_statistics, tar
 from porofilm.analysis.surface import FittedSurface, best_sampled_mean, fit_surface
 from porofilm.analysis.trace import StudyTrace
 from porofilm.errors import InputError
+from porofilm.fronts import given_reference_point
 
 
 def slug(text: str) -> str:
@@ -299,7 +300,7 @@ def _front(trace: StudyTrace, traces: list[StudyTrace], geometry, add) -> dict:
         f"Hypervolume against evaluations: {trace.name}",
         "Hypervolume of the feasible trials so far over the reference point ("
         + ", ".join(f"{n} = {format_number(v)}" for n, v in zip(data.names, data.reference_point, strict=True))
-        + (", the study's" if "," in str(trace.attrs.get("reference_point", "")) else
+        + (", the study's" if given_reference_point(trace.attrs.get("reference_point"), len(data.names)) is not None else
            ", the sampler's: 10 % of the feasible front's range beyond its nadir") + ").", "front")
 
     def row(i: int) -> dict:

@@ -51,7 +51,7 @@ from optuna.trial import FrozenTrial, TrialState
 
 from porofilm.errors import InputError
 from porofilm.evaluation import Objective
-from porofilm.fronts import non_dominated
+from porofilm.fronts import non_dominated, recorded_reference_point
 from porofilm.optimize.constraints import Constraint
 from porofilm.optimize.executors import InlineExecutor, Outcome, ProcessExecutor
 from porofilm.optimize.pareto import ParetoSampler, ParetoSettings
@@ -355,8 +355,7 @@ def _check_and_set_attrs(study, space, acquisition, seed, goals: _Goals, constra
     if goals.several:
         wanted["objectives"] = ",".join(f"{name}:{d}" for name, d in zip(goals.names, goals.directions, strict=True))
         wanted["constraints"] = "; ".join(str(c) for c in constraints)
-        wanted["reference_point"] = ("inferred" if reference_point is None
-                                     else ",".join(repr(float(v)) for v in reference_point))
+        wanted["reference_point"] = recorded_reference_point(reference_point)
         checked += ["objectives", "constraints", "reference_point"]
     else:
         wanted["direction"] = goals.directions[0]
