@@ -4,7 +4,8 @@ Sets:
   nufeb-scaffold   the comparison with NUFEB v1's frozen-particle scaffolds (section 2): the
                    25 x 25 x 50 um column of NUFEB's reference runs (250 HET, grid 15 x 15 x 30,
                    15000 steps, NUFEB-mode nutrients), four designs, both rigid-particle
-                   contact laws, seeds 1-3;
+                   contact laws, seeds 1-3 (the sphere packing and unconfined growth
+                   seeds 1-6 under the default law);
   quick-mechanism  the quick scenario's mechanism (section 6): unconfined growth, an open
                    membrane (N 4, D 0.5: the paper's N 10 pitch) and a blocked one (N 6, D 0.1:
                    the paper's N 15, D 0.1), seeds 1-3;
@@ -16,7 +17,7 @@ and the observables at the recorded steps go to docs/results/<set>/porofilm.csv:
 total, highest centre (um), particles with centre z in the material [12.5, 37.5) um and the
 objective [37.5, 50] um region.
 
-    python docs/results/measure_designs.py nufeb-scaffold --runs /tmp/nufeb-scaffold-runs
+    python docs/results/measure_designs.py nufeb-scaffold --runs /tmp/nufeb-scaffold-runs --jobs 2
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import dataclasses
 import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +41,8 @@ SETS = {
                     "spheres": ("spheres", 3, 0.9), "unconfined": ("unconfined", None, None)},
         "laws": ("nufeb", "nufeb-layers"),
         "steps": (5000, 7000, 10000, 12000, 15000),
+        # the sphere packing's front is the closest comparison with NUFEB: more seeds there
+        "seeds": {"spheres": (1, 2, 3, 4, 5, 6), "unconfined": (1, 2, 3, 4, 5, 6)},
     },
     "quick-mechanism": {
         "designs": {"unconfined": ("unconfined", None, None), "open membrane": ("membrane", 4, 0.5),
@@ -53,6 +57,15 @@ SETS = {
     },
 }
 SEEDS = (1, 2, 3)
+
+
+def seeds_of(name: str, design: str, law: str) -> tuple[int, ...]:
+    """The seeds set ``name`` runs ``design`` on with ``law``: the set's own for its first law,
+    else ``SEEDS``."""
+    spec = SETS[name]
+    if law != spec["laws"][0]:
+        return SEEDS
+    return spec.get("seeds", {}).get(design, SEEDS)
 
 
 def set_scenario(name: str, law: str, design: str, seed: int):
@@ -113,23 +126,34 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("set", choices=sorted(SETS))
     parser.add_argument("--runs", type=Path, required=True, help="folder for the run directories")
+    parser.add_argument("--jobs", type=int, default=1, help="runs at once, each on one kernel thread")
     args = parser.parse_args()
     spec = SETS[args.set]
     fields = ["law", "design", "seed", "step", "het", "eps", "total", "zmax_um", "n_material", "n_objective"]
+    runs = [(law, design, seed) for design, (family, _, _) in spec["designs"].items()
+            for law in (spec["laws"] if family != "unconfined" else spec["laws"][:1])
+            for seed in seeds_of(args.set, design, law)]
+
+    def run_dir(law, design, seed):
+        return args.runs / f"{law}-{design.replace(' ', '-')}-s{seed}"
+
+    def simulate(run):
+        law, design, seed = run
+        code = (
+            f"import sys; sys.path.insert(0, {str(HERE)!r}); import measure_designs as m; "
+            f"from porofilm.run_directory import run_scenario; "
+            f"run_scenario(m.set_scenario({args.set!r}, {law!r}, {design!r}, {seed}), "
+            f"m.Path({str(run_dir(*run))!r}))"
+        )
+        subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, "NUMBA_NUM_THREADS": "1"})
+
+    missing = [run for run in runs if not (run_dir(*run) / "summary.json").is_file()]
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        list(pool.map(simulate, missing))
     records = []
-    for design, (family, _, _) in spec["designs"].items():
-        for law in spec["laws"] if family != "unconfined" else spec["laws"][:1]:
-            for seed in SEEDS:
-                run_dir = args.runs / f"{law}-{design.replace(' ', '-')}-s{seed}"
-                if not (run_dir / "summary.json").is_file():
-                    code = (
-                        f"import sys; sys.path.insert(0, {str(HERE)!r}); import measure_designs as m; "
-                        f"from porofilm.run_directory import run_scenario; "
-                        f"run_scenario(m.set_scenario({args.set!r}, {law!r}, {design!r}, {seed}), m.Path({str(run_dir)!r}))"
-                    )
-                    subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, "NUMBA_NUM_THREADS": "1"})
-                for step, values in observables(run_dir, spec["steps"]).items():
-                    records.append({"law": law, "design": design, "seed": seed, "step": step, **values})
+    for law, design, seed in runs:
+        for step, values in observables(run_dir(law, design, seed), spec["steps"]).items():
+            records.append({"law": law, "design": design, "seed": seed, "step": step, **values})
     out = HERE / args.set / "porofilm.csv"
     out.parent.mkdir(exist_ok=True)
     with open(out, "w", newline="") as handle:

@@ -124,6 +124,10 @@ class MechanicsParams:
     ``adhesion_limited_to_skin``: adhesion acts only on the pairs of NUFEB's epsadh list, within
     maxrad_i + maxrad_j + ``neighbour_skin_m`` of each other per type pair, maxrad the types'
     largest radii at the start (``Mechanics.adhesion_cutoffs``); false lifts that limit.
+    ``shell_starts_as_mass``: as in NUFEB v1, whose AtomVecBio::init sets every atom's outer mass
+    to its mass when a run starts and whose Monod fix first recomputes a HET's from its shell at
+    the first biology step, a run binds each HET in adhesion and wall anchoring with its whole
+    mass until its first biology step; false: with its shell (empty at the start) throughout.
     """
 
     contact_stiffness_n_m: float = 1e-4
@@ -131,6 +135,7 @@ class MechanicsParams:
     adhesion_stiffness_per_s2: float = 1e8
     neighbour_skin_m: float = 0.5e-6
     adhesion_limited_to_skin: bool = True
+    shell_starts_as_mass: bool = True
     wall_stiffness_n_m: float = 2000.0
     wall_damping_per_s: float = 500.0
     wall_tangential_history: bool = True

@@ -142,3 +142,31 @@ def test_resuming_a_run_whose_tables_have_another_header_is_refused(tmp_path, co
     with pytest.raises(InputError, match="timeseries.csv") as refused:
         Simulation.resume(tmp_path / "run", nutrient_field=constant_field((4, 4, 4)))
     assert "another version" in str(refused.value)
+
+
+def test_cells_bind_with_their_whole_mass_until_the_first_biology_step(constant_field):
+    """NUFEB v1 starts a run with every outer mass equal to the mass (AtomVecBio::init): until
+    the first biology step a HET adheres and anchors with its whole mass, then with its shell."""
+    import dataclasses
+
+    scenario = small_scenario(steps=200)
+    sim = Simulation(scenario, nutrient_field=constant_field((4, 4, 4)))
+    sim.run(until_step=99)
+    n = sim.state.count
+    np.testing.assert_array_equal(sim.mechanics.binding[:n], sim.state.mass[:n])
+    assert sim.state.live("eps_mass").max() == 0.0
+    bound = sim.state.to_arrays()
+    sim.run(until_step=101)
+    n = sim.state.count
+    shells = sim.state.live("eps_mass")
+    assert np.all(sim.mechanics.binding[:n] == shells) and shells.max() < 0.1 * sim.state.live("mass").min()
+
+    without = dataclasses.replace(scenario, mechanics=dataclasses.replace(scenario.mechanics, shell_starts_as_mass=False))
+    plain = Simulation(without, nutrient_field=constant_field((4, 4, 4)))
+    plain.run(until_step=99)
+    assert plain.mechanics.binding[: plain.state.count].max() == 0.0
+    # the whole-mass binding moved cells that an empty shell leaves alone
+    unbound = plain.state.to_arrays()
+    order, plain_order = np.argsort(bound["ident"]), np.argsort(unbound["ident"])
+    moved = np.linalg.norm(bound["positions"][order] - unbound["positions"][plain_order], axis=1)
+    assert moved.max() > 1e-7

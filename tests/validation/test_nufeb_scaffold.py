@@ -9,7 +9,8 @@ by ``SLACK`` (a share of NUFEB's largest value, plus 5 particles for the region 
 membrane in particular is chaotic once cells break through its pores (porofilm's seeds span a
 factor of three in the objective region at step 15000). By default the lattice runs seed 1 to
 step 7000 and the membrane seeds 1-3 to step 5000; ``-m validation`` runs every design over
-seeds 1-3 to step 15000.
+the seeds of docs/results/measure_designs.py (1-3; 1-6 for the sphere packing and unconfined
+growth) to step 15000.
 """
 
 import csv
@@ -75,13 +76,6 @@ def test_membrane_matches_nufeb_to_step_5000():
 
 
 @pytest.mark.validation
-@pytest.mark.parametrize("design", [
-    "membrane", "lattice", "unconfined",
-    # not strict: the lead sits at the edge of the slack, so round-off changes of the kernels
-    # move this check from failing to passing and back
-    pytest.param("spheres", marks=pytest.mark.xfail(
-        strict=False, reason="the sphere packing's front runs 3-4 um ahead of NUFEB's at step 15000 "
-        "(docs/reproduction.md section 2)")),
-])
-def test_scaffold_runs_match_nufeb_over_three_seeds(design):
-    _check(design, [1, 2, 3], 15000)
+@pytest.mark.parametrize("design", ["membrane", "lattice", "spheres", "unconfined"])
+def test_scaffold_runs_match_nufeb_over_their_seeds(design):
+    _check(design, _measure_module().seeds_of("nufeb-scaffold", design, "nufeb"), 15000)

@@ -27,7 +27,9 @@ class Mechanics:
     the Verlet skin since the last build. Rebuilds depend on positions only, so a resumed run
     rebuilds exactly where the uninterrupted one did. The binding EPS masses of the adhesion law
     are computed at each build: masses change only in the biology step, which the run loop
-    always follows with a build.
+    always follows with a build. While ``cells_bind_with_mass`` is set (the run loop sets it
+    before a run's first biology step, ``MechanicsParams.shell_starts_as_mass``) every particle
+    binds with its own mass.
 
     Displacements are measured only once they could matter: the sum over steps of the fastest
     drift speed times dt bounds every particle's displacement since the build, and while that
@@ -59,6 +61,7 @@ class Mechanics:
         self.block_high = np.zeros(0, dtype=np.int64)
         self.block_base = np.zeros(0, dtype=np.int64)
         self.binding = np.zeros(0)
+        self.cells_bind_with_mass = False
         self._kept = np.zeros(0, dtype=np.int64)
         self.list_builder = neighbors.NeighbourListBuilder()
         self._one_thread = True
@@ -121,6 +124,8 @@ class Mechanics:
         if self.binding.shape[0] < n:
             self.binding = np.zeros(state.capacity)
         force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
+        if self.cells_bind_with_mass:
+            self.binding[:n] = state.mass[:n]
         self.reference = positions[:n].copy()
         if self.scaffold_kernel is not None:
             self.scaffold_kernel.rebuild(state, self.reference)

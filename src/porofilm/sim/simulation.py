@@ -184,6 +184,9 @@ class Simulation:
         box = mechanics.box
         started = time.perf_counter()
         threads.adapt(state.count)
+        mechanics.cells_bind_with_mass = (
+            self.scenario.mechanics.shell_starts_as_mass and self.step < integration.biology_every
+        )
         if self.step == 0:
             self._setup_mechanics()
             if self._tables is not None and not self._tables[0].read():
@@ -200,6 +203,7 @@ class Simulation:
                 tick = time.perf_counter()
                 solving = self.biology.nutrient_seconds
                 self._last_bio = self.biology.step(state, s)
+                mechanics.cells_bind_with_mass = False
                 if mechanics.scaffold_kernel is not None:
                     mechanics.scaffold_kernel.project_out(state, box)
                 solved = self.biology.nutrient_seconds - solving
