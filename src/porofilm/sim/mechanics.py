@@ -31,10 +31,9 @@ class Mechanics:
     before a run's first biology step, ``MechanicsParams.shell_starts_as_mass``) every particle
     binds with its own mass.
 
-    Displacements are measured only once they could matter: the sum over steps of the fastest
-    drift speed times dt bounds every particle's displacement since the build, and while that
-    bound (with this step at the speed limit) stays within half the skin, no particle can have
-    left it. The same bound over the steps since the last force evaluation tells the force pass
+    Displacements are measured only once they could matter: the kick caps every speed, so the
+    steps since the build times the displacement cap bound every particle's displacement, and
+    while that bound (with this step) stays within half the skin, no particle can have left it. The same bound over the steps since the last force evaluation tells the force pass
     which particles may have just left a wall (the others' wall history is zero). Both assume
     that between builds positions change only through :meth:`kick_drift`, as in the run loop,
     where the biology step, which moves and grows particles, is always followed by a build.
@@ -54,7 +53,7 @@ class Mechanics:
         self.builds = 0
         self.list_cutoff = np.inf
         self.travel_bound = np.inf
-        self._moved_sq = np.inf
+        self._stale = 1
         self._travel_since_forces = np.inf
         self.force_spill = np.zeros((0, 3))
         self.block_rows = 1
@@ -134,7 +133,7 @@ class Mechanics:
         self._one_thread = numba.get_num_threads() == 1
         # a resumed run has moved since its reference, by an unknown amount
         self.travel_bound = 0.0 if reference is None else np.inf
-        self._moved_sq = 0.0
+        self._stale = 0
         self._travel_since_forces = np.inf
         self.builds += 1
 
@@ -155,15 +154,15 @@ class Mechanics:
         half_skin = 0.5 * self.scenario.mechanics.verlet_skin_m
         measure = self.travel_bound + speed_limit * dt > half_skin
         kernel = integrate.kick_drift_one_thread if self._one_thread else integrate.kick_drift
-        bad, fastest_sq, moved_sq = kernel(
+        bad, stale = kernel(
             state.positions, state.velocities, state.forces, state.mass, self.reference, state.count,
-            half_dt, dt, speed_limit, self.box, self.periodic, measure,
+            half_dt, dt, speed_limit, self.box, self.periodic, measure, half_skin,
         )
-        # the margin covers the round-off of x += dt v
-        travel = (1.0 + 1e-9) * dt * float(np.sqrt(fastest_sq))
+        # the kick caps every speed; the margin covers the round-off of the cap and of x += dt v
+        travel = (1.0 + 1e-9) * dt * speed_limit
         self.travel_bound += travel
         self._travel_since_forces += travel
-        self._moved_sq = moved_sq  # -1 when not measured: the bound rules a rebuild out
+        self._stale = int(stale)  # 0 when not measured: the bound rules a rebuild out
         return int(bad)
 
     def half_kick(self, state: ParticleState, half_dt: float, speed_limit: float) -> None:
@@ -177,8 +176,7 @@ class Mechanics:
         the build."""
         if self.reference.shape[0] != state.count:
             return True
-        half_skin = 0.5 * self.scenario.mechanics.verlet_skin_m
-        return self._moved_sq > half_skin * half_skin
+        return self._stale > 0
 
     def compute_forces(self, state: ParticleState, update_history: bool) -> None:
         """Contact, adhesion, walls, anchoring, drag and scaffold contact into state.forces."""

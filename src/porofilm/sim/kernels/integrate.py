@@ -7,48 +7,50 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from porofilm.sim.kernels.neighbors import minimum_image
 
-
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _kicked(velocities, forces, mass, i, half_dt, speed_limit):
-    """Particle i's velocity after v += half_dt f / m, rescaled so that |v| <= speed_limit."""
+    """Particle i's velocity after v += half_dt f / m, rescaled so that |v| <= speed_limit;
+    ``velocities`` and ``forces`` flat (3 count,) views of the (count, 3) arrays.
+
+    The rescaling is selected rather than branched on, so that the passes vectorize (the
+    flat views give the compiler the constant stride that the 2-D arrays hide); an unscaled
+    velocity is multiplied by exactly 1."""
     inv_m = half_dt / mass[i]
-    vx = velocities[i, 0] + forces[i, 0] * inv_m
-    vy = velocities[i, 1] + forces[i, 1] * inv_m
-    vz = velocities[i, 2] + forces[i, 2] * inv_m
+    vx = velocities[3 * i] + forces[3 * i] * inv_m
+    vy = velocities[3 * i + 1] + forces[3 * i + 1] * inv_m
+    vz = velocities[3 * i + 2] + forces[3 * i + 2] * inv_m
     vsq = vx * vx + vy * vy + vz * vz
-    if vsq > speed_limit * speed_limit:
-        scale = speed_limit / math.sqrt(vsq)
-        vx *= scale
-        vy *= scale
-        vz *= scale
-    return vx, vy, vz
+    scale = speed_limit / math.sqrt(vsq)
+    scale = scale if vsq > speed_limit * speed_limit else 1.0
+    return vx * scale, vy * scale, vz * scale
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _half_kick_range(velocities, forces, mass, first, stop, half_dt, speed_limit):
-    """:func:`half_kick` of particles first .. stop - 1."""
+    """:func:`half_kick` of particles first .. stop - 1 (flat views)."""
     for i in range(first, stop):
         vx, vy, vz = _kicked(velocities, forces, mass, i, half_dt, speed_limit)
-        velocities[i, 0] = vx
-        velocities[i, 1] = vy
-        velocities[i, 2] = vz
+        velocities[3 * i] = vx
+        velocities[3 * i + 1] = vy
+        velocities[3 * i + 2] = vz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def half_kick(velocities, forces, mass, count, half_dt, speed_limit):
-    """v += half_dt f / m, then rescale v so that |v| <= speed_limit (m/s)."""
+    """v += half_dt f / m, then rescale v so that |v| <= speed_limit (m/s); ``velocities``
+    and ``forces`` (rows >= count, 3) C-contiguous."""
+    flat_v = velocities.reshape(-1)
+    flat_f = forces.reshape(-1)
     for chunk in prange(_chunks(count)):
-        _half_kick_range(velocities, forces, mass, chunk * CHUNK, min(count, (chunk + 1) * CHUNK), half_dt,
-                         speed_limit)
+        _half_kick_range(flat_v, flat_f, mass, chunk * CHUNK, min(count, (chunk + 1) * CHUNK), half_dt, speed_limit)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def half_kick_one_thread(velocities, forces, mass, count, half_dt, speed_limit):
     """:func:`half_kick` outside a parallel region: the same values, and on one thread about
     half the cost (4.4 against 7 ns per particle at 5700 particles)."""
-    _half_kick_range(velocities, forces, mass, 0, count, half_dt, speed_limit)
+    _half_kick_range(velocities.reshape(-1), forces.reshape(-1), mass, 0, count, half_dt, speed_limit)
 
 
 CHUNK = 4096
@@ -60,99 +62,118 @@ def _chunks(count):
     return max(1, (count + CHUNK - 1) // CHUNK)
 
 
-@njit(cache=True, inline="always")
-def _kick_drift_range(positions, velocities, forces, mass, reference, first, stop, half_dt, dt, speed_limit, box,
-                      periodic, measured):
-    """:func:`kick_drift` of particles first .. stop - 1: (bad particles, largest squared
-    speed, largest squared displacement if ``measured``, else 0)."""
+@njit(cache=True, inline="always", error_model="numpy")
+def _kick_drift_range(positions, velocities, forces, mass, first, stop, half_dt, dt, speed_limit, box, periodic):
+    """:func:`kick_drift` of particles first .. stop - 1, on flat (3 count,) views; returns the
+    number of bad particles."""
     length_x, length_y, length_z = box[0], box[1], box[2]
     periodic_x, periodic_y = periodic[0], periodic[1]
     bad = 0
-    fastest = 0.0
-    worst = 0.0
     for i in range(first, stop):
         vx, vy, vz = _kicked(velocities, forces, mass, i, half_dt, speed_limit)
-        velocities[i, 0] = vx
-        velocities[i, 1] = vy
-        velocities[i, 2] = vz
-        fastest = max(fastest, vx * vx + vy * vy + vz * vz)
-        x = _wrapped(positions[i, 0] + dt * vx, length_x, periodic_x)
-        y = _wrapped(positions[i, 1] + dt * vy, length_y, periodic_y)
-        z = positions[i, 2] + dt * vz
-        positions[i, 0] = x
-        positions[i, 1] = y
-        positions[i, 2] = z
+        velocities[3 * i] = vx
+        velocities[3 * i + 1] = vy
+        velocities[3 * i + 2] = vz
+        x = _wrapped(positions[3 * i] + dt * vx, length_x, periodic_x)
+        y = _wrapped(positions[3 * i + 1] + dt * vy, length_y, periodic_y)
+        z = positions[3 * i + 2] + dt * vz
+        positions[3 * i] = x
+        positions[3 * i + 1] = y
+        positions[3 * i + 2] = z
         inside = (x >= 0.0) & (x <= length_x) & (y >= 0.0) & (y <= length_y) & (z >= 0.0) & (z <= length_z)
-        bad += not inside
-        if measured:
-            dx = minimum_image(x - reference[i, 0], length_x, periodic_x)
-            dy = minimum_image(y - reference[i, 1], length_y, periodic_y)
-            dz = z - reference[i, 2]
-            worst = max(worst, dx * dx + dy * dy + dz * dz)
-    return bad, fastest, worst
+        bad += np.int64(not inside)
+    return bad
 
 
-@njit(cache=True, inline="always")
-def _moved_sq(measure_displacement, measured, worst):
-    """The largest squared displacement as :func:`kick_drift` reports it."""
-    if measured:
-        return worst
-    if measure_displacement:
-        return np.inf
-    return -1.0
+@njit(cache=True, inline="always", error_model="numpy")
+def _stale_in_range(positions, reference, first, stop, box, periodic, stale_distance):
+    """How many of particles first .. stop - 1 lie farther than ``stale_distance`` (m) from
+    ``reference`` (flat views). Its own loop, and a count rather than a maximum, so that both
+    it and the kick's loop vectorize."""
+    length_x, length_y = box[0], box[1]
+    periodic_x, periodic_y = periodic[0], periodic[1]
+    stale_sq = stale_distance * stale_distance
+    stale = 0
+    for i in range(first, stop):
+        dx = _nearest_image(positions[3 * i] - reference[3 * i], length_x, periodic_x)
+        dy = _nearest_image(positions[3 * i + 1] - reference[3 * i + 1], length_y, periodic_y)
+        dz = positions[3 * i + 2] - reference[3 * i + 2]
+        stale += np.int64(dx * dx + dy * dy + dz * dz > stale_sq)
+    return stale
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def kick_drift(
-    positions, velocities, forces, mass, reference, count, half_dt, dt, speed_limit, box, periodic, measure_displacement
+    positions, velocities, forces, mass, reference, count, half_dt, dt, speed_limit, box, periodic, measure_displacement,
+    stale_distance,
 ):
     """The first half of a step in one pass: :func:`half_kick`, then the drift x += dt v.
 
     Periodic axes are wrapped into [0, L). A particle is bad when a coordinate is not finite or
     its centre left [0, L_z] (through a z wall) or [0, L] on a walled x or y axis.
 
-    With ``measure_displacement``, also measures against ``reference`` (rows >= count, m;
-    positions of the last neighbour-list build) the largest squared displacement (m^2) for the
-    Verlet-list check; it is infinite when the reference has fewer rows than ``count``, and -1
-    when not measured.
-    Returns (number of bad particles, largest squared speed of the drift (m^2/s^2), largest
-    squared displacement).
+    With ``measure_displacement``, also counts the particles farther than ``stale_distance``
+    (m) from where ``reference`` (rows >= count, m; positions of the last neighbour-list build)
+    has them, for the Verlet-list check; all ``count`` when the reference has fewer rows, 0 when
+    not measured. Every array C-contiguous, (rows >= count, 3) or (rows >= count,).
+    Returns (number of bad particles, number of stale particles). Every particle's speed after
+    the pass is at most ``speed_limit`` (m/s), which bounds its drift.
     """
     measured = measure_displacement and reference.shape[0] >= count
+    flat_x, flat_v, flat_f = positions.reshape(-1), velocities.reshape(-1), forces.reshape(-1)
+    flat_reference = reference.reshape(-1)
     chunks = _chunks(count)
     chunk_bad = np.zeros(chunks, dtype=np.int64)
-    chunk_fastest = np.zeros(chunks)
-    chunk_worst = np.zeros(chunks)
+    chunk_stale = np.zeros(chunks, dtype=np.int64)
     for chunk in prange(chunks):
-        bad, fastest, worst = _kick_drift_range(
-            positions, velocities, forces, mass, reference, chunk * CHUNK, min(count, (chunk + 1) * CHUNK), half_dt,
-            dt, speed_limit, box, periodic, measured,
-        )
-        chunk_bad[chunk] = bad
-        chunk_fastest[chunk] = fastest
-        chunk_worst[chunk] = worst
-    return chunk_bad.sum(), chunk_fastest.max(), _moved_sq(measure_displacement, measured, chunk_worst.max())
+        first, stop = chunk * CHUNK, min(count, (chunk + 1) * CHUNK)
+        chunk_bad[chunk] = _kick_drift_range(flat_x, flat_v, flat_f, mass, first, stop, half_dt, dt, speed_limit, box,
+                                             periodic)
+        if measured:
+            chunk_stale[chunk] = _stale_in_range(flat_x, flat_reference, first, stop, box, periodic, stale_distance)
+    return chunk_bad.sum(), _stale_count(measure_displacement, measured, chunk_stale.sum(), count)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def kick_drift_one_thread(
-    positions, velocities, forces, mass, reference, count, half_dt, dt, speed_limit, box, periodic, measure_displacement
+    positions, velocities, forces, mass, reference, count, half_dt, dt, speed_limit, box, periodic, measure_displacement,
+    stale_distance,
 ):
-    """:func:`kick_drift` outside a parallel region: the same values (its reductions are a count
-    and maxima), and on one thread about 0.55 of the cost (14 against 25 ns per particle)."""
+    """:func:`kick_drift` outside a parallel region: the same values (its reductions are
+    counts), and on one thread about a third of the parallel pass's cost."""
     measured = measure_displacement and reference.shape[0] >= count
-    bad, fastest, worst = _kick_drift_range(
-        positions, velocities, forces, mass, reference, 0, count, half_dt, dt, speed_limit, box, periodic, measured,
-    )
-    return bad, fastest, _moved_sq(measure_displacement, measured, worst)
+    flat_x = positions.reshape(-1)
+    bad = _kick_drift_range(flat_x, velocities.reshape(-1), forces.reshape(-1), mass, 0, count, half_dt, dt,
+                            speed_limit, box, periodic)
+    stale = 0
+    if measured:
+        stale = _stale_in_range(flat_x, reference.reshape(-1), 0, count, box, periodic, stale_distance)
+    return bad, _stale_count(measure_displacement, measured, stale, count)
+
+
+@njit(cache=True, inline="always")
+def _stale_count(measure_displacement, measured, stale, count):
+    """The stale particles as :func:`kick_drift` reports them."""
+    if measure_displacement and not measured:
+        return count
+    return stale
 
 
 @njit(cache=True, inline="always")
 def _wrapped(x, length, periodic):
-    """x wrapped into [0, length) on a periodic axis (one period at most), else x."""
+    """x wrapped into [0, length) on a periodic axis (one period at most), else x; selected,
+    not branched, so that the integrator's loops vectorize."""
     if periodic:
-        if x >= length:
-            x -= length
-        elif x < 0.0:
-            x += length
+        x = x - length if x >= length else x
+        x = x + length if x < 0.0 else x
     return x
+
+
+@njit(cache=True, inline="always")
+def _nearest_image(d, length, periodic):
+    """:func:`neighbors.minimum_image` written with selects (the same values)."""
+    if periodic:
+        half = 0.5 * length
+        d = d - length if d > half else d
+        d = d + length if d < -half else d
+    return d
