@@ -53,6 +53,19 @@ def overlaps(a, b) -> bool:
     return min(a) <= max(b) and min(b) <= max(a)
 
 
+def mean_difference(values, reference, decimals=0) -> str:
+    """'porofilm's mean minus NUFEB's (that in standard errors)': the standard error of the
+    difference is sqrt(s_a^2 / n_a + s_b^2 / n_b) with the sample variances over seeds."""
+    fmt = f"{{:+.{decimals}f}}"
+    difference = statistics.mean(values) - statistics.mean(reference)
+    if len(values) < 2 or len(reference) < 2:
+        return fmt.format(difference)
+    error = (statistics.variance(values) / len(values) + statistics.variance(reference) / len(reference)) ** 0.5
+    if error == 0.0:
+        return fmt.format(difference) + (" (0)" if difference == 0.0 else "")
+    return f"{fmt.format(difference)} ({difference / error:+.1f})"
+
+
 def nufeb_scaffold_table() -> str:
     folder = HERE / "nufeb-scaffold"
     nufeb = grouped(read_rows(folder / "nufeb.csv"), "design", "step")
@@ -70,6 +83,8 @@ def nufeb_scaffold_table() -> str:
             n = len(porofilm[(law, design, str(steps[0]))]["het"])
             header += f" porofilm `{law}` ({n} seeds) |"
             rule += " --- |"
+        header += f" `{shown[0]}` minus NUFEB (in standard errors) |"
+        rule += " --- |"
         lines += [header, rule]
         for step in steps:
             reference = nufeb[(design, str(step))]
@@ -80,6 +95,8 @@ def nufeb_scaffold_table() -> str:
                     values = porofilm[(law, design, str(step))][quantity]
                     mark = "" if overlaps(values, reference[quantity]) else " (outside)"
                     cells.append(spread(values, decimals) + mark)
+                cells.append(mean_difference(porofilm[(shown[0], design, str(step))][quantity], reference[quantity],
+                                             decimals))
                 lines.append(f"| {step}, {label} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"

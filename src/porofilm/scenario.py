@@ -122,8 +122,13 @@ class MechanicsParams:
     """Forces (SPEC section 5). Stiffness in N/m, damping in 1/s, k_e in 1/s^2, drag in kg/s.
 
     ``adhesion_limited_to_skin``: adhesion acts only on the pairs of NUFEB's epsadh list, within
-    maxrad_i + maxrad_j + ``neighbour_skin_m`` of each other per type pair, maxrad the types'
-    largest radii at the start (``Mechanics.adhesion_cutoffs``); false lifts that limit.
+    maxrad_i + maxrad_j + ``neighbour_skin_m`` of each other per type pair at the last list
+    build, maxrad the types' largest radii at the start (``Mechanics.adhesion_cutoffs``); false
+    lifts that limit.
+    ``verlet_skin_m``: the neighbour list is rebuilt after every biology step and whenever a
+    particle moved more than half of it since the last build. NUFEB rebuilds its lists on the
+    same rule with its 0.5 um skin, and its adhesion pairs are those of the last build, so the
+    default is that skin.
     ``shell_starts_as_mass``: as in NUFEB v1, whose AtomVecBio::init sets every atom's outer mass
     to its mass when a run starts and whose Monod fix first recomputes a HET's from its shell at
     the first biology step, a run binds each HET in adhesion and wall anchoring with its whole
@@ -142,7 +147,7 @@ class MechanicsParams:
     wall_friction: float = 1.5
     anchor_stiffness: float = 50.0
     drag_kg_s: float = 1e-5
-    verlet_skin_m: float = 0.2e-6
+    verlet_skin_m: float = 0.5e-6
 
     def __post_init__(self) -> None:
         check_non_negative("mechanics.contact_stiffness_n_m", self.contact_stiffness_n_m, "N/m")

@@ -23,8 +23,11 @@ def _blocks(offsets, indices, n, forces, block_rows=None):
 
 
 def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_mass=(0.0, 0.0),
-          species=(0, 0), v=((0, 0, 0), (0, 0, 0)), adhesion_cutoff=None, ke=1e8):
-    positions = np.array([[10e-6, 10e-6, 10e-6], [10e-6 + distance, 10e-6, 10e-6]])
+          species=(0, 0), v=((0, 0, 0), (0, 0, 0)), adhesion_cutoff=None, ke=1e8, built_at=None):
+    """Forces on a pair ``distance`` (m) apart along x, its list built when it was ``built_at``
+    (m, default the same) apart."""
+    built_at = distance if built_at is None else built_at
+    positions = np.array([[10e-6, 10e-6, 10e-6], [10e-6 + built_at, 10e-6, 10e-6]])
     velocities = np.array(v, dtype=float)
     radius = np.array(r)
     outer = np.array(R if R is not None else r)
@@ -35,14 +38,18 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
         adhesion_cutoff = np.array([[1.5e-6, 1.0e-6], [1.0e-6, 0.0]])
     offsets = np.array([0, 1, 1])
     indices = np.array([1], dtype=np.uint32)
+    box, periodic = np.array([50e-6] * 3), np.array([True, True, False])
+    fk.drop_pairs_out_of_reach(offsets, indices, positions, radius, outer, spec, adhesion_cutoff, 2, box, periodic,
+                               abs(distance - built_at), np.zeros(2, dtype=np.int64))
+    positions[1, 0] = 10e-6 + distance
     forces = np.zeros((2, 3))
     p = MechanicsParams()
     binding = np.zeros(2)
     fk.binding_masses(spec, mass, shell, 2, binding)
     # far from both walls and without drag: the pair alone
-    fk.particle_forces(positions, velocities, radius, outer, mass, binding, spec, offsets, indices, 2,
-                       np.array([50e-6] * 3), np.array([True, True, False]), 3e-6, p.contact_stiffness_n_m,
-                       p.contact_damping_per_s, ke, adhesion_cutoff, p.wall_stiffness_n_m, p.wall_damping_per_s,
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, 2,
+                       box, periodic, 3e-6, p.contact_stiffness_n_m,
+                       p.contact_damping_per_s, ke, p.wall_stiffness_n_m, p.wall_damping_per_s,
                        p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf, p.anchor_stiffness, 0.0,
                        np.zeros((2, 2, 3)), forces, *_blocks(offsets, indices, 2, forces))
     return forces
@@ -86,6 +93,21 @@ def test_eps_adhesion_matches_formula_inside_range_only():
     assert np.all(_pair(d, r=r, R=R, m=(7.854e-17, 4e-17), eps_mass=(2e-17, 0.0), species=(0, 1)) == 0)
 
 
+def test_adhesion_pairs_are_those_of_the_last_list_build():
+    """NUFEB's epsadh keeps the pairs of its last list build: a pair listed within the cutoff
+    adheres after moving beyond it (up to 2 (R_i + R_j)), one that was beyond it does not after
+    moving within, until the next build."""
+    r, R, shell = (0.5e-6, 0.5e-6), (0.55e-6, 0.55e-6), (2e-17, 3e-17)
+    apart = _pair(1.7e-6, r=r, R=R, eps_mass=shell, built_at=1.4e-6)
+    assert apart[0, 0] == pytest.approx(5e-17 * 1e8 * (1.7e-6 - 1.1e-6), rel=1e-12)
+    assert np.all(_pair(1.7e-6, r=r, R=R, eps_mass=shell) == 0)
+    assert np.all(_pair(1.3e-6, r=r, R=R, eps_mass=shell, built_at=1.6e-6) == 0)
+    assert _pair(1.3e-6, r=r, R=R, eps_mass=shell)[0, 0] > 0
+    # beyond 2 (R_i + R_j) even a listed pair lets go; contact never waits for a build
+    assert np.all(_pair(2.3e-6, r=r, R=R, eps_mass=shell, built_at=1.4e-6) == 0)
+    assert _pair(0.9e-6, r=r, R=R, built_at=1.6e-6)[0, 0] < 0
+
+
 def test_adhesion_cutoffs_are_nufebs_epsadh_list():
     from porofilm.scenario import Scenario
     from porofilm.sim.mechanics import Mechanics
@@ -98,10 +120,10 @@ def _body_forces(positions, velocities, radius, outer, mass, binding, p, shear, 
     """Walls, anchoring and drag alone: particle_forces with an empty neighbour list."""
     n = positions.shape[0]
     offsets, indices = np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.uint32)
-    fk.particle_forces(positions, velocities, radius, outer, mass, binding, np.zeros(n, dtype=np.int8),
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding,
                        offsets, indices, n, np.array([50e-6] * 3),
                        np.array([True, True, False]), 3e-6, p.contact_stiffness_n_m, p.contact_damping_per_s,
-                       p.adhesion_stiffness_per_s2, np.ones((2, 2)), p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
+                       p.adhesion_stiffness_per_s2, p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
                        p.wall_friction, 10.0, update_history, np.inf, p.anchor_stiffness, p.drag_kg_s, shear, forces,
                        *_blocks(offsets, indices, n, forces))
 
@@ -234,6 +256,9 @@ def _random_packing(n, side, rng):
     binding = 30.0 * 4 / 3 * np.pi * (outer**3 - radius**3)
     species = (rng.random(n) < 0.4).astype(np.int8)
     adhesion_cutoff = np.array([[1.5e-6, 1.2e-6], [1.2e-6, 1.1e-6]])
+    pairs = fk.drop_pairs_out_of_reach(offsets, indices, positions, radius, outer, species, adhesion_cutoff, n, box,
+                                       periodic, 0.7e-6, np.zeros(n, dtype=np.int64))
+    indices = indices[:pairs]
     return (box, periodic, positions, radius, offsets, indices, cutoff, velocities, mass, outer, binding, species,
             adhesion_cutoff)
 
@@ -245,9 +270,9 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_block_cut(block_rows,
      adhesion_cutoff) = _random_packing(n, side, rng)
     p = MechanicsParams(drag_kg_s=0.0, anchor_stiffness=0.0, wall_stiffness_n_m=0.0, wall_damping_per_s=0.0)
     forces = np.full((n, 3), np.nan)  # overwritten, not accumulated
-    fk.particle_forces(positions, velocities, radius, outer, mass, binding, species, offsets, indices, n, box,
+    fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n, box,
                        periodic, cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
-                       adhesion_cutoff, 0.0, 0.0, 0.0, p.wall_friction, 10.0, True, np.inf, 0.0, 0.0,
+                       0.0, 0.0, 0.0, p.wall_friction, 10.0, True, np.inf, 0.0, 0.0,
                        np.zeros((n, 2, 3)), forces, *_blocks(offsets, indices, n, forces, block_rows))
     # every pair within reach, directly (SPEC section 5)
     delta = _pair_deltas(positions, box, periodic)
@@ -283,9 +308,9 @@ def test_the_block_partition_depends_on_the_count_only_and_sums_to_the_same_forc
         for threads in sorted({1, 2, usable_threads()}):
             numba.set_num_threads(min(threads, usable_threads()))
             forces = np.full((n, 3), np.nan)
-            fk.particle_forces(positions, velocities, radius, outer, mass, binding, species, offsets, indices, n,
+            fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n,
                                box, periodic, cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s,
-                               p.adhesion_stiffness_per_s2, adhesion_cutoff, p.wall_stiffness_n_m, p.wall_damping_per_s,
+                               p.adhesion_stiffness_per_s2, p.wall_stiffness_n_m, p.wall_damping_per_s,
                                p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf,
                                p.anchor_stiffness, p.drag_kg_s, np.zeros((n, 2, 3)), forces,
                                *_blocks(offsets, indices, n, forces))

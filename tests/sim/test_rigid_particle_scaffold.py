@@ -25,10 +25,11 @@ SPACING = SPHERES.particle_spacing_m
 SPHERE_RADIUS = SPHERES.particle_diameter_m / 2
 
 
-def pair_sum_force(cell, inner, outer, binding, mechanics, centres=None):
+def pair_sum_force(cell, inner, outer, binding, mechanics, centres=None, listed_from=None):
     """Force (3,) N on a cell from lattice spheres (by default every one in the slab's lowest
-    3 um), by NUFEB's pair laws: gran/hooke contact on inner radii, epsadh flag 1 within the
-    neighbour skin."""
+    3 um), by NUFEB's pair laws: gran/hooke contact on inner radii, epsadh flag 1 on the spheres
+    within the neighbour skin of ``listed_from`` (3,) m, where the cell was at the list build
+    (default: where it is)."""
     if centres is None:
         n = int(round(BOX[0] / SPACING))
         axis = (np.arange(n) + 0.5) * SPACING
@@ -40,10 +41,15 @@ def pair_sum_force(cell, inner, outer, binding, mechanics, centres=None):
     else:
         delta = cell - centres
     d = np.linalg.norm(delta, axis=1)
+    at_build = d
+    if listed_from is not None:
+        offset = listed_from - cell
+        offset[:2] -= BOX[0] * np.round(offset[:2] / BOX[0])
+        at_build = np.linalg.norm(delta + offset, axis=1)
     contact_sum = inner + SPHERE_RADIUS
     outer_sum = outer + SPHERE_RADIUS
     force = np.where(d < contact_sum, mechanics.contact_stiffness_n_m * (contact_sum - d), 0.0)
-    adhesive = (d > outer_sum) & (d < 2 * outer_sum) & (d < contact_sum + mechanics.neighbour_skin_m)
+    adhesive = (d > outer_sum) & (d < 2 * outer_sum) & (at_build < contact_sum + mechanics.neighbour_skin_m)
     mass_sum = binding + SPHERES.particle_mass_kg
     force -= np.where(adhesive, mass_sum * mechanics.adhesion_stiffness_per_s2 * (d - outer_sum), 0.0)
     return (force[:, None] * delta / d[:, None]).sum(axis=0)
@@ -108,17 +114,22 @@ def test_sphere_lattice_law_is_the_pair_sum_over_the_solid_spheres():
     cutoff = np.full(2, inner + SPHERE_RADIUS + mechanics.neighbour_skin_m)
     expected = np.array([pair_sum_force(c, inner, outer, binding, mechanics, centres) for c in cells])
     assert np.abs(expected).max() > 0
-    # listed at the cells' positions, and listed 0.09 um away (less than half the 0.2 um Verlet
-    # skin), some of them across the periodic seam since
+    # listed at the cells' positions, and listed 0.24 um away (less than half the 0.5 um Verlet
+    # skin), some of them across the periodic seam since: the spheres they adhere to are those
+    # within the cutoff then
     displacement = rng.normal(size=cells.shape)
-    displacement *= 0.09e-6 / np.linalg.norm(displacement, axis=1)[:, None]
+    displacement *= 0.24e-6 / np.linalg.norm(displacement, axis=1)[:, None]
     wrap = np.array([box[0], box[1], np.inf])
     built_away = (cells + displacement) % wrap
     assert np.any(np.abs(built_away[:, :2] - cells[:, :2] % wrap[:2]) > box[0] / 2)
-    for reference in (cells % wrap, built_away):
+    expected_away = np.array([pair_sum_force(c, inner, outer, binding, mechanics, centres, c + e)
+                              for c, e in zip(cells, displacement)])
+    # the adhesion (~1e-14 N, beside contacts of up to 1e-10 N) differs for several cells
+    assert np.count_nonzero(np.abs(expected_away - expected).max(axis=1) > 1e-16) >= 5
+    for reference, reference_forces in ((cells % wrap, expected), (built_away, expected_away)):
         forces = listed_forces(cells % wrap, reference, inner, outer, binding, lattice, box, cutoff,
                                mechanics.verlet_skin_m, mechanics)
-        assert forces == pytest.approx(expected, rel=1e-9, abs=1e-12 * np.abs(expected).max())
+        assert forces == pytest.approx(reference_forces, rel=1e-9, abs=1e-12 * np.abs(reference_forces).max())
 
 
 def listed_forces(cells, reference, inner, outer, binding, lattice, box, cutoff, skin, mechanics):
@@ -130,14 +141,14 @@ def listed_forces(cells, reference, inner, outer, binding, lattice, box, cutoff,
     starts = np.zeros(n + 1, dtype=np.int64)
     arguments = (reference, species, inner_radius, outer_radius, n, lattice, columns, slab, np.array(box), periodic,
                  SPHERE_RADIUS, SPACING, cutoff, skin, starts)
-    lattice_candidates(*arguments, np.zeros((0, 3)), False)
-    points = np.zeros((starts[n], 3))
+    lattice_candidates(*arguments, np.zeros((0, 4)), False)
+    points = np.zeros((starts[n], 4))
     lattice_candidates(*arguments, points, True)
     forces = np.zeros((n, 3))
     listed_lattice_scaffold_forces(
-        cells, species, inner_radius, outer_radius, np.full(n, binding), n, starts,
+        cells, inner_radius, outer_radius, np.full(n, binding), n, starts,
         points, reference, np.array(box), SPHERE_RADIUS, SPHERES.particle_mass_kg,
-        mechanics.contact_stiffness_n_m, mechanics.adhesion_stiffness_per_s2, cutoff, forces,
+        mechanics.contact_stiffness_n_m, mechanics.adhesion_stiffness_per_s2, forces,
     )
     return forces
 

@@ -9,8 +9,7 @@ by ``SLACK`` (a share of NUFEB's largest value, plus 5 particles for the region 
 membrane in particular is chaotic once cells break through its pores (porofilm's seeds span a
 factor of three in the objective region at step 15000). By default the lattice runs seed 1 to
 step 7000 and the membrane seeds 1-3 to step 5000; ``-m validation`` runs every design over
-the seeds of docs/results/measure_designs.py (1-3; 1-6 for the sphere packing and unconfined
-growth) to step 15000.
+the seeds of docs/results/measure_designs.py (``seeds_of``: 3 to 12 per design) to step 15000.
 """
 
 import csv

@@ -184,9 +184,9 @@ class Mechanics:
         n = state.count
         force_kernels.particle_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
-            self.binding, state.species, self.offsets, self.indices, n, self.box, self.periodic, self.list_cutoff,
+            self.binding, self.offsets, self.indices, n, self.box, self.periodic, self.list_cutoff,
             params.contact_stiffness_n_m, params.contact_damping_per_s, params.adhesion_stiffness_per_s2,
-            self.adhesion_cutoff, params.wall_stiffness_n_m, params.wall_damping_per_s,
+            params.wall_stiffness_n_m, params.wall_damping_per_s,
             params.wall_tangential_stiffness_n_m, params.wall_friction, self.scenario.integration.dt_s,
             update_history, self._travel_since_forces, params.anchor_stiffness, params.drag_kg_s,
             state.wall_shear, state.forces, self.force_spill, self.block_rows, self.block_high, self.block_base,

@@ -56,13 +56,14 @@ class ScaffoldContact:
                 self.lattice_slab = np.array([np.inf, -np.inf])
         self.signed_distance = np.zeros(0)
         self.candidate_starts = np.zeros(1, dtype=np.int64)
-        self.candidate_points = np.zeros((0, 3))
+        self.candidate_points = np.zeros((0, 4))
         self.reference = np.zeros((0, 3))
 
     def rebuild(self, state: ParticleState, reference: np.ndarray) -> None:
         """At a neighbour-list build: list, for the sphere-by-sphere law, the lattice points each
-        particle may meet before the next build (``kernels.scaffold.lattice_candidates``, within
-        reach plus the Verlet skin of ``reference`` (count, 3) m, the positions of the build)."""
+        particle may meet before the next build and those it adheres to until then
+        (``kernels.scaffold.lattice_candidates``, from ``reference`` (count, 3) m, the positions
+        of the build)."""
         if self.law != "nufeb":
             return
         n = state.count
@@ -75,7 +76,7 @@ class ScaffoldContact:
         lattice_candidates(*arguments, self.candidate_points, False)
         total = int(self.candidate_starts[n])
         if self.candidate_points.shape[0] < total:
-            self.candidate_points = np.zeros((int(1.25 * total), 3))
+            self.candidate_points = np.zeros((int(1.25 * total), 4))
         lattice_candidates(*arguments, self.candidate_points, True)
         self.reference = reference
 
@@ -101,10 +102,10 @@ class ScaffoldContact:
             )
         else:
             listed_lattice_scaffold_forces(
-                state.positions, state.species, state.radius, state.outer_radius, binding, state.count,
+                state.positions, state.radius, state.outer_radius, binding, state.count,
                 self.candidate_starts, self.candidate_points, self.reference, self.box,
                 0.5 * spheres.particle_diameter_m, spheres.particle_mass_kg,
-                m.contact_stiffness_n_m, m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces,
+                m.contact_stiffness_n_m, m.adhesion_stiffness_per_s2, state.forces,
             )
 
     def project_out(self, state: ParticleState, box: np.ndarray) -> int:

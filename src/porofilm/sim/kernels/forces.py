@@ -13,19 +13,17 @@ from numba import njit, prange
 
 from porofilm.sim.kernels.neighbors import minimum_image
 
-
-@njit(cache=True, inline="always")
-def adhesion_end(outer_sum, cutoff):
-    """Where the adhesion law (fix epsadh) ends (m): min(2 (R_i + R_j), the pair's list cutoff),
-    for ``outer_sum`` R_i + R_j m and ``cutoff`` m; adhesion acts for R_i + R_j < d below it."""
-    return min(2.0 * outer_sum, cutoff)
+ADHERES = np.uint32(1 << 31)
+"""Bit of a listed partner index: the pair was within its adhesion cutoff at the list build."""
+PARTNER = np.uint32((1 << 31) - 1)
+"""Mask of a listed partner index that leaves the particle row."""
 
 
 @njit(cache=True, inline="always")
-def interaction_end(radius_sum, outer_sum, cutoff):
+def interaction_end(radius_sum, outer_sum):
     """The distance (m) beyond which a pair feels neither contact (d < r_i + r_j,
-    ``radius_sum``) nor adhesion (:func:`adhesion_end`)."""
-    return max(radius_sum, adhesion_end(outer_sum, cutoff))
+    ``radius_sum``) nor adhesion (R_i + R_j < d < 2 (R_i + R_j), ``outer_sum`` R_i + R_j)."""
+    return max(radius_sum, 2.0 * outer_sum)
 
 
 @njit(cache=True, inline="always")
@@ -128,15 +126,15 @@ def _wall_and_body_force(
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _pair_force(
-    dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass, binding, species,
-    contact_stiffness, contact_damping, adhesion_stiffness, cutoff_het, cutoff_eps,
+    dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, adheres, velocities, radius, outer_radius, mass, binding,
+    contact_stiffness, contact_damping, adhesion_stiffness,
 ):
     """Force on i from j (N), for x_i - x_j = (dx, dy, dz) m; see :func:`particle_forces`.
 
     Both laws are scaled by 1 / d and brought over the one denominator (m_i + m_j) d^2, so that
     a pair costs one square root and one division; they share the factor d (m_i + m_j), and the
-    law is selected by comparing d itself (no squared thresholds). ``cutoff_het`` /
-    ``cutoff_eps``: i's adhesion cutoff (m) with a HET / an EPS partner.
+    law is selected by comparing d itself (no squared thresholds). ``adheres``: the pair is one
+    of the adhesion list's (:func:`drop_pairs_out_of_reach`).
     """
     dsq = dx * dx + dy * dy + dz * dz
     radsum = ri + radius[j]
@@ -149,8 +147,7 @@ def _pair_force(
     d_total = d * total
     contact = contact_stiffness * (radsum - d) * d_total - mi * contact_damping * mj * approach
     contact = contact if d < radsum else 0.0
-    adhesion_cutoff = cutoff_het + (cutoff_eps - cutoff_het) * species[j]
-    adhesive = (d > outer_sum) & (d < adhesion_end(outer_sum, adhesion_cutoff))
+    adhesive = adheres & (d > outer_sum) & (d < 2.0 * outer_sum)
     adhesion = (ei + binding[j]) * adhesion_stiffness * (outer_sum - d) * d_total
     adhesion = adhesion if adhesive else 0.0
     scale = (contact + adhesion) / (total * dsq)
@@ -160,21 +157,20 @@ def _pair_force(
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _row_forces(
     fx, fy, fz, i, offsets, indices, xi, yi, zi, vxi, vyi, vzi, ri, outer_i, mi, ei, positions, velocities, radius,
-    outer_radius, mass, binding, species, length_x, length_y, wrap_x, wrap_y, contact_stiffness, contact_damping,
-    adhesion_stiffness, adhesion_cutoff, buffer,
+    outer_radius, mass, binding, length_x, length_y, wrap_x, wrap_y, contact_stiffness, contact_damping,
+    adhesion_stiffness, buffer,
 ):
     """(fx, fy, fz) N plus, in row order, the pair forces on i over its row of the list, adding
     -F to ``buffer[j]``; the minimum image only on the axes flagged ``wrap_x`` / ``wrap_y``."""
-    cutoff_het = adhesion_cutoff[species[i], 0]
-    cutoff_eps = adhesion_cutoff[species[i], 1]
     # unsigned q and j: no negative-index wraparound code in the hottest loop (1.2x)
     for q in range(np.uint64(offsets[i]), np.uint64(offsets[i + 1])):
-        j = indices[q]
+        listed = indices[q]
+        j = listed & PARTNER
         gx, gy, gz = _pair_force(
             minimum_image(xi - positions[j, 0], length_x, wrap_x),
             minimum_image(yi - positions[j, 1], length_y, wrap_y),
-            zi - positions[j, 2], vxi, vyi, vzi, ri, outer_i, mi, ei, j, velocities, radius, outer_radius, mass,
-            binding, species, contact_stiffness, contact_damping, adhesion_stiffness, cutoff_het, cutoff_eps,
+            zi - positions[j, 2], vxi, vyi, vzi, ri, outer_i, mi, ei, j, (listed & ADHERES) != 0, velocities, radius,
+            outer_radius, mass, binding, contact_stiffness, contact_damping, adhesion_stiffness,
         )
         fx += gx
         fy += gy
@@ -188,15 +184,20 @@ def _row_forces(
 @njit(cache=True, parallel=True, error_model="numpy")
 def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, species, adhesion_cutoff, count, box,
                             periodic, travel, kept):
-    """Remove from the half list ``offsets`` (count+1,) / ``indices`` the pairs that
-    :func:`_pair_force` leaves at zero until their distance has shrunk by more than ``travel``
-    (m): those at least ``travel`` beyond :func:`interaction_end` with ``adhesion_cutoff``
-    [species_i, species_j]. Rows keep their order; ``kept``
-    (count,) int64 is scratch. Returns the number of pairs left, in indices[:returned].
+    """Mark the adhesion pairs of the half list ``offsets`` (count+1,) / ``indices`` and remove
+    the pairs that :func:`_pair_force` leaves at zero until their distance has shrunk by more
+    than ``travel`` (m). Rows keep their order; ``kept`` (count,) int64 is scratch. Returns the
+    number of pairs left, in indices[:returned].
 
-    With ``travel`` the Verlet skin, no pair dropped can interact before the list is rebuilt
-    (no particle moves half the skin in between), and radii change only where it is rebuilt,
-    so the forces are those of the full list.
+    A pair adheres until the next build when its centres are closer than
+    ``adhesion_cutoff[species_i, species_j]`` (2, 2) m now, at the build: NUFEB's fix epsadh
+    takes its pairs from a neighbour list with that cutoff per type pair and keeps them, however
+    far they move, until the list is rebuilt, and a pair that comes closer in between waits for
+    the next build. Such pairs get the :data:`ADHERES` bit and are kept while they are within
+    :func:`interaction_end` plus ``travel``; the others only while contact is within
+    ``travel``. With ``travel`` the Verlet skin, no pair dropped can interact before the list
+    is rebuilt (no particle moves half the skin in between), and radii change only where it is
+    rebuilt, so the forces are those of the full list with its adhesion pairs marked.
     """
     for i in prange(count):
         first = offsets[i]
@@ -209,11 +210,14 @@ def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, s
             dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
             dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
             dz = zi - positions[j, 2]
-            outer_sum = outer_radius[i] + outer_radius[j]
-            end = interaction_end(radius[i] + radius[j], outer_sum, adhesion_cutoff[species[i], species[j]])
+            dsq = dx * dx + dy * dy + dz * dz
+            radius_sum = radius[i] + radius[j]
+            cutoff = adhesion_cutoff[species[i], species[j]]
+            adheres = dsq < cutoff * cutoff
+            end = interaction_end(radius_sum, outer_radius[i] + outer_radius[j]) if adheres else radius_sum
             reach = (end + travel) * (1.0 + 1e-9)
-            indices[written] = j
-            written += dx * dx + dy * dy + dz * dz < reach * reach
+            indices[written] = j | ADHERES if adheres else j
+            written += dsq < reach * reach
         kept[i] = written - first
     total = 0
     for i in range(count):
@@ -255,7 +259,7 @@ def block_extents(offsets, indices, count, block_rows, high, base):
         stop = min(count, first + block_rows)
         h = stop
         for q in range(offsets[first], offsets[stop]):
-            h = max(h, np.int64(indices[q]) + 1)
+            h = max(h, np.int64(indices[q] & PARTNER) + 1)
         high[b] = h
     if blocks < 2:
         base[:] = 0
@@ -281,8 +285,8 @@ def _first_block_reaching(block_high, block, first_row):
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
 def particle_forces(
-    positions, velocities, radius, outer_radius, mass, binding, species, offsets, indices, count, box, periodic,
-    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_cutoff,
+    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
+    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness,
     wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
     anchor_stiffness, drag, wall_shear, forces, spill, block_rows, block_high, block_base,
 ):
@@ -293,12 +297,10 @@ def particle_forces(
     Contact (LAMMPS gran/hooke, normal part): for overlap delta = r_i + r_j - d > 0,
     F_i = (k_n delta - m_eff gamma_n v_n) n_ij, m_eff = m_i m_j / (m_i + m_j),
     v_n = (v_i - v_j) . n_ij, n_ij the unit vector from j to i.
-    Adhesion (NUFEB fix epsadh, flag 1): for R_i + R_j < d < 2 (R_i + R_j) and
-    d < ``adhesion_cutoff[species_i, species_j]`` (2, 2) m, F_i = -(e_i + e_j) k_e (d - R_i - R_j)
-    n_ij, with e the binding EPS mass ``binding`` (count,) kg from :func:`binding_masses` and
-    ``species`` (count,) 0 HET, 1 EPS. The cutoffs are those of NUFEB's epsadh list (see
-    ``Mechanics.adhesion_cutoffs``); pass a cutoff larger than any pair distance (finite) to drop
-    that limit.
+    Adhesion (NUFEB fix epsadh, flag 1): for the pairs marked :data:`ADHERES` at the build
+    (:func:`drop_pairs_out_of_reach`), when R_i + R_j < d < 2 (R_i + R_j),
+    F_i = -(e_i + e_j) k_e (d - R_i - R_j) n_ij, with e the binding EPS mass ``binding``
+    (count,) kg from :func:`binding_masses`.
     Units: k_n N/m, gamma_n 1/s, k_e 1/s^2.
     Both laws are evaluated for every listed pair and the one that applies is selected without
     a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at most one
@@ -351,8 +353,8 @@ def particle_forces(
             wrap_y = periodic_y and (yi < list_cutoff or yi > length_y - list_cutoff)
             fx, fy, fz = _row_forces(
                 fx, fy, fz, i, offsets, indices, xi, yi, zi, vxi, vyi, vzi, ri, outer_i, mi, ei, positions,
-                velocities, radius, outer_radius, mass, binding, species, length_x, length_y, wrap_x, wrap_y,
-                contact_stiffness, contact_damping, adhesion_stiffness, adhesion_cutoff, buffer,
+                velocities, radius, outer_radius, mass, binding, length_x, length_y, wrap_x, wrap_y,
+                contact_stiffness, contact_damping, adhesion_stiffness, buffer,
             )
             buffer[i, 0] += fx
             buffer[i, 1] += fy

@@ -21,7 +21,6 @@ import math
 from numba import njit, prange
 
 from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient, sdf_and_gradient
-from porofilm.sim.kernels.forces import adhesion_end, interaction_end
 
 
 @njit(cache=True, inline="always")
@@ -114,7 +113,8 @@ def rigid_particle_scaffold_forces(
     ``binding`` (count,) kg its adhesion EPS mass; ``sphere_binding_mass`` (kg) the spheres'
     (NUFEB's AtomVecBio::init sets a rigid atom's outer mass to its mass). k_n N/m, k_e 1/s^2;
     ``adhesion_cutoff`` (2,) m: per species (HET, EPS), the centre distance beyond which no
-    sphere adheres (``scaffold_contact.adhesion_cutoffs``; infinity for no limit). The normal
+    sphere adheres (``scaffold_contact.adhesion_cutoffs``; infinity for no limit), applied to
+    the distance now: a mean over positions has no list to take adhesion pairs from. The normal
     damping m_eff gamma_n v_n (< 1e-30 N at the seed's
     gamma_n = 1e-5 1/s and the speed cap) is left out; like NUFEB's gran/hooke with friction 0,
     the law has no tangential part.
@@ -125,8 +125,8 @@ def rigid_particle_scaffold_forces(
         r = radius[i]
         contact_reach = r + sphere_radius
         adhesion_from = outer_radius[i] + sphere_radius
-        adhesion_to = adhesion_end(adhesion_from, adhesion_cutoff[species[i]])
-        reach = interaction_end(contact_reach, adhesion_from, adhesion_cutoff[species[i]])
+        adhesion_to = min(2.0 * adhesion_from, adhesion_cutoff[species[i]])
+        reach = max(contact_reach, adhesion_to)
         if analytic:
             gap = _slab_gap(params, positions[i, 2])
             if gap + layer_depth >= reach:
@@ -213,13 +213,16 @@ def lattice_candidates(
     (the points inside the solid); ``columns`` (n_x, n_y, 2) int64 each column's first and
     one-past-last occupied z index (:func:`lattice_columns`), so that empty columns (a membrane's
     holes) cost nothing; ``slab`` (2,) m the z range holding every occupied point's sphere; x and y
-    wrap where ``periodic``. A point is kept when it lies within the particle's reach (contact
-    r + r_s or adhesion, ``forces.interaction_end``) plus ``margin`` (m): with ``margin`` the
-    Verlet skin, a point left out stays out of reach until the next build, since radii change
-    only where there is one and no particle moves half the skin in between.
+    wrap where ``periodic``. A point closer than the particle's ``adhesion_cutoff[species]`` (m)
+    adheres to it until the next build, as a pair of NUFEB's epsadh list does
+    (``forces.drop_pairs_out_of_reach``); a point is kept when it adheres or lies within contact
+    reach r + r_s plus ``margin`` (m): with ``margin`` the Verlet skin, a point left out cannot
+    touch the particle before the next build, since radii change only where there is one and no
+    particle moves half the skin in between.
     Called twice: with ``fill`` False it counts, writing ``starts`` (count + 1,) int64 as the
-    running sums; with ``fill`` True it writes each kept point's centre into ``points``
-    (total, 3) m, at the periodic image nearest the particle's position then.
+    running sums; with ``fill`` True it writes each kept point's centre into ``points[:, :3]``
+    (total, 4) m, at the periodic image nearest the particle's position then, and into
+    ``points[:, 3]`` 1 where it adheres, else 0.
     """
     n_x, n_y = occupied.shape[0], occupied.shape[1]
     kept = starts[1:]
@@ -227,8 +230,10 @@ def lattice_candidates(
         xi = positions[i, 0]
         yi = positions[i, 1]
         zi = positions[i, 2]
-        adhesion_from = outer_radius[i] + sphere_radius
-        reach = interaction_end(radius[i] + sphere_radius, adhesion_from, adhesion_cutoff[species[i]]) + margin
+        # no adhesion before the next build beyond 2 (R + r_s) plus the particle's travel
+        cutoff = min(adhesion_cutoff[species[i]], 2.0 * (outer_radius[i] + sphere_radius) + margin)
+        reach = max(radius[i] + sphere_radius + margin, cutoff)
+        contact_sq = (radius[i] + sphere_radius + margin) ** 2
         written = starts[i] if fill else 0
         if zi + reach > slab[0] and zi - reach < slab[1]:
             span = int(math.ceil(reach / spacing))
@@ -254,12 +259,15 @@ def lattice_candidates(
                         continue
                     for c in range(max(columns[ia, ib, 0], lowest), min(columns[ia, ib, 1], highest)):
                         dz = zi - (c + 0.5) * spacing
-                        if not occupied[ia, ib, c] or lateral + dz * dz >= reach * reach:
+                        dsq = lateral + dz * dz
+                        adheres = dsq < cutoff * cutoff
+                        if not occupied[ia, ib, c] or not (adheres or dsq < contact_sq):
                             continue
                         if fill:
                             points[written, 0] = px
                             points[written, 1] = py
                             points[written, 2] = (c + 0.5) * spacing
+                            points[written, 3] = 1.0 if adheres else 0.0
                         written += 1
         if not fill:
             kept[i] = written
@@ -271,20 +279,20 @@ def lattice_candidates(
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def listed_lattice_scaffold_forces(
-    positions, species, radius, outer_radius, binding, count, starts, points, reference, box,
-    sphere_radius, sphere_binding_mass, contact_stiffness, adhesion_stiffness, adhesion_cutoff, forces,
+    positions, radius, outer_radius, binding, count, starts, points, reference, box,
+    sphere_radius, sphere_binding_mass, contact_stiffness, adhesion_stiffness, forces,
 ):
     """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, sphere by sphere,
     over the points :func:`lattice_candidates` listed at the last build (``starts``, ``points``;
     ``reference`` (count, 3) m the positions then).
 
-    Each sphere within reach acts on a cell with NUFEB's pair laws, as in
-    ``forces._pair_force``: contact k_n (r + r_s - d) on inner radii, adhesion -(e + e_s) k_e
-    (d - R - r_s) for R + r_s < d < min(2 (R + r_s), ``adhesion_cutoff[species]``), with
+    Each sphere acts on a cell with NUFEB's pair laws, as in ``forces._pair_force``: contact
+    k_n (r + r_s - d) on inner radii, and, for the points marked as adhering at the build,
+    adhesion -(e + e_s) k_e (d - R - r_s) for R + r_s < d < 2 (R + r_s), with
     ``sphere_binding_mass`` e_s (kg) and the cell's ``binding`` e (kg); normal damping is left out
-    as in :func:`rigid_particle_scaffold_forces`. Listed points out of reach add exactly 0. A
-    particle that crossed a periodic side since the build (its x or y differs from the reference
-    by more than half the box) is taken back across it.
+    as in :func:`rigid_particle_scaffold_forces`. A particle that crossed a periodic side since
+    the build (its x or y differs from the reference by more than half the box) is taken back
+    across it.
     """
     for i in prange(count):
         first = starts[i]
@@ -295,11 +303,9 @@ def listed_lattice_scaffold_forces(
         xi = positions[i, 0] - box[0] * round((positions[i, 0] - reference[i, 0]) / box[0])
         yi = positions[i, 1] - box[1] * round((positions[i, 1] - reference[i, 1]) / box[1])
         zi = positions[i, 2]
-        r = radius[i]
-        contact_reach = r + sphere_radius
+        contact_reach = radius[i] + sphere_radius
         adhesion_from = outer_radius[i] + sphere_radius
-        adhesion_to = adhesion_end(adhesion_from, adhesion_cutoff[species[i]])
-        reach = interaction_end(contact_reach, adhesion_from, adhesion_cutoff[species[i]])
+        adhesion_to = 2.0 * adhesion_from
         coefficient = (binding[i] + sphere_binding_mass) * adhesion_stiffness
         fx = 0.0
         fy = 0.0
@@ -308,12 +314,12 @@ def listed_lattice_scaffold_forces(
             dx = xi - points[q, 0]
             dy = yi - points[q, 1]
             dz = zi - points[q, 2]
-            dsq = dx * dx + dy * dy + dz * dz
-            d = math.sqrt(dsq)
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
             # selected, not branched on: which law applies is as good as random from point to point
             contact = contact_stiffness * (contact_reach - d) if d < contact_reach else 0.0
-            adhesion = -coefficient * (d - adhesion_from) if (d > adhesion_from) & (d < adhesion_to) else 0.0
-            scale = (contact + adhesion) / d if dsq < reach * reach else 0.0
+            adhesive = (points[q, 3] > 0.0) & (d > adhesion_from) & (d < adhesion_to)
+            adhesion = -coefficient * (d - adhesion_from) if adhesive else 0.0
+            scale = (contact + adhesion) / d
             fx += scale * dx
             fy += scale * dy
             fz += scale * dz
