@@ -33,8 +33,9 @@ class Mechanics:
 
     Displacements are measured only once they could matter: the kick caps every speed, so the
     steps since the build times the displacement cap bound every particle's displacement, and
-    while that bound (with this step) stays within half the skin, no particle can have left it. The same bound over the steps since the last force evaluation tells the force pass
-    which particles may have just left a wall (the others' wall history is zero). Both assume
+    while that bound (with this step) stays within half the skin, no particle can have left it.
+    The same bound over the steps since the last force evaluation tells the force pass which
+    particles may have just left a wall (the others' wall history is zero). Both assume
     that between builds positions change only through :meth:`kick_drift`, as in the run loop,
     where the biology step, which moves and grows particles, is always followed by a build.
     The decisions are those of measuring and reading everything at every step (tested).
