@@ -9,6 +9,10 @@ with one thread, the ratio to the NumPy version, the CPU cost per particle relat
 smallest N (linearity) and the peak memory per particle. Each porofilm figure is the median
 of consecutive 20-step trials (5, or 3 at 10^6; the machine is shared and noisy).
 
+It times the integrator's passes alone (``integrate.kick_drift_one_thread``, measuring the
+displacement and not, and ``half_kick_one_thread``) against the same arithmetic in NumPy, CPU ns
+per particle, medians of alternating rounds.
+
 It then times the force pass alone with its fixed block partition (``forces.block_layout``,
 the same forces on any thread count) against the previous partition into one block per
 thread (forces that depend on the thread count), alternating the two in the same process, on
@@ -30,6 +34,7 @@ from scipy.spatial import cKDTree
 
 from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, RegionsSpec, Scenario
 from porofilm.sim.kernels import forces as force_kernels
+from porofilm.sim.kernels import integrate
 from porofilm.sim.mechanics import Mechanics
 from porofilm.sim.state import ParticleState
 
@@ -234,6 +239,63 @@ def partition_costs(n: int, threads: int, rounds: int = 7, passes: int = 10) -> 
     return statistics.median(times[new]), statistics.median(times[old])
 
 
+def integrator_costs(n: int, rounds: int = 7, passes: int = 50) -> dict[str, tuple[float, float]]:
+    """CPU ns per particle of each integrator pass on one thread, and of the same arithmetic in
+    NumPy (kick, cap, drift, wrap, bad count, stale count), medians of alternating rounds:
+    {pass: (porofilm, numpy)}. Every particle's kick exceeds the cap, as in a colony."""
+    rng = np.random.default_rng(1)
+    box = np.array([25e-6, 25e-6, 50e-6])
+    periodic = np.array([True, True])
+    positions = rng.uniform(0.1, 0.9, (n, 3)) * box
+    velocities = rng.normal(0.0, 1e-9, (n, 3))
+    forces = rng.normal(0.0, 1e-12, (n, 3))
+    mass = rng.uniform(2e-17, 9e-17, n)
+    reference = positions + rng.normal(0.0, 1e-7, (n, 3))
+    half_dt, dt, limit, half_skin = 5.0, 10.0, 1e-9, 0.25e-6
+
+    def numpy_kick(v):
+        v = v + half_dt * forces / mass[:, None]
+        speed = np.sqrt(np.einsum("ij,ij->i", v, v))
+        return v * np.where(speed > limit, limit / speed, 1.0)[:, None]
+
+    def numpy_kick_drift(measure):
+        v = numpy_kick(velocities)
+        x = positions + dt * v
+        x[:, :2] %= box[:2]
+        bad = np.count_nonzero(~((x >= 0.0) & (x <= box)).all(axis=1))
+        if measure:
+            d = x - reference
+            d[:, :2] -= box[:2] * np.round(d[:, :2] / box[:2])
+            bad += np.count_nonzero(np.einsum("ij,ij->i", d, d) > half_skin**2)
+        return bad
+
+    cases = {
+        "kick and drift": (
+            lambda: integrate.kick_drift_one_thread(positions, velocities, forces, mass, reference, n, half_dt, dt,
+                                                    limit, box, periodic, False, half_skin),
+            lambda: numpy_kick_drift(False)),
+        "kick and drift, measuring": (
+            lambda: integrate.kick_drift_one_thread(positions, velocities, forces, mass, reference, n, half_dt, dt,
+                                                    limit, box, periodic, True, half_skin),
+            lambda: numpy_kick_drift(True)),
+        "closing kick": (
+            lambda: integrate.half_kick_one_thread(velocities, forces, mass, n, half_dt, limit),
+            lambda: numpy_kick(velocities)),
+    }
+    costs = {}
+    for name, (ours, theirs) in cases.items():
+        ours()
+        samples = ([], [])
+        for _ in range(rounds):
+            for k, run in enumerate((ours, theirs)):
+                start = time.process_time()
+                for _ in range(passes):
+                    run()
+                samples[k].append((time.process_time() - start) / passes / n * 1e9)
+        costs[name] = (statistics.median(samples[0]), statistics.median(samples[1]))
+    return costs
+
+
 def peak_bytes_per_particle(n: int) -> float:
     tracemalloc.start()
     scenario, state = dense_packing(n, seed=1)
@@ -274,6 +336,13 @@ def main(sizes: list[int]) -> None:
             f"{cost / base_cost:>11.2f} {peak_bytes_per_particle(n):>16.0f}",
             flush=True,
         )
+    print("\nintegrator passes on one thread, CPU ns per particle (medians): porofilm vs NumPy")
+    print(f"{'N':>9} {'pass':>26} {'porofilm':>9} {'numpy':>8} {'ratio':>6}")
+    numba.set_num_threads(1)
+    for n in sizes:
+        for name, (ours, theirs) in integrator_costs(n, rounds=7 if n <= 100_000 else 3).items():
+            print(f"{n:>9} {name:>26} {ours:>9.2f} {theirs:>8.2f} {theirs / ours:>6.1f}", flush=True)
+    numba.set_num_threads(threads)
     print("\nforce pass, CPU ns per particle (medians): fixed blocks (any thread count, same forces) vs one block per thread")
     print(f"{'N':>9} {'threads':>7} {'blocks':>6} {'fixed':>8} {'per-thread':>10} {'ratio':>6}")
     for n in sizes:
