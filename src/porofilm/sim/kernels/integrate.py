@@ -48,8 +48,8 @@ def half_kick(velocities, forces, mass, count, half_dt, speed_limit):
 
 @njit(cache=True, error_model="numpy")
 def half_kick_one_thread(velocities, forces, mass, count, half_dt, speed_limit):
-    """:func:`half_kick` outside a parallel region: the same values, and on one thread about
-    half the cost (4.4 against 7 ns per particle at 5700 particles)."""
+    """:func:`half_kick` outside a parallel region: the same values, without the cost of
+    entering one (docs/performance.md)."""
     _half_kick_range(velocities.reshape(-1), forces.reshape(-1), mass, 0, count, half_dt, speed_limit)
 
 
@@ -140,7 +140,7 @@ def kick_drift_one_thread(
     stale_distance,
 ):
     """:func:`kick_drift` outside a parallel region: the same values (its reductions are
-    counts), and on one thread about a third of the parallel pass's cost."""
+    counts), without the cost of entering one (docs/performance.md)."""
     measured = measure_displacement and reference.shape[0] >= count
     flat_x = positions.reshape(-1)
     bad = _kick_drift_range(flat_x, velocities.reshape(-1), forces.reshape(-1), mass, 0, count, half_dt, dt,
