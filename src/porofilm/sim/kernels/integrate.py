@@ -7,6 +7,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from porofilm.sim.kernels.neighbors import minimum_image
+
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _kicked(velocities, forces, mass, i, half_dt, speed_limit):
@@ -95,8 +97,8 @@ def _stale_in_range(positions, reference, first, stop, box, periodic, stale_dist
     stale_sq = stale_distance * stale_distance
     stale = 0
     for i in range(first, stop):
-        dx = _nearest_image(positions[3 * i] - reference[3 * i], length_x, periodic_x)
-        dy = _nearest_image(positions[3 * i + 1] - reference[3 * i + 1], length_y, periodic_y)
+        dx = minimum_image(positions[3 * i] - reference[3 * i], length_x, periodic_x)
+        dy = minimum_image(positions[3 * i + 1] - reference[3 * i + 1], length_y, periodic_y)
         dz = positions[3 * i + 2] - reference[3 * i + 2]
         stale += np.int64(dx * dx + dy * dy + dz * dz > stale_sq)
     return stale
@@ -161,19 +163,10 @@ def _stale_count(measure_displacement, measured, stale, count):
 
 @njit(cache=True, inline="always")
 def _wrapped(x, length, periodic):
-    """x wrapped into [0, length) on a periodic axis (one period at most), else x; selected,
-    not branched, so that the integrator's loops vectorize."""
+    """x wrapped into [0, length) on a periodic axis (one period at most), else x."""
     if periodic:
-        x = x - length if x >= length else x
-        x = x + length if x < 0.0 else x
+        if x >= length:
+            x -= length
+        elif x < 0.0:
+            x += length
     return x
-
-
-@njit(cache=True, inline="always")
-def _nearest_image(d, length, periodic):
-    """:func:`neighbors.minimum_image` written with selects (the same values)."""
-    if periodic:
-        half = 0.5 * length
-        d = d - length if d > half else d
-        d = d + length if d < -half else d
-    return d
