@@ -12,10 +12,11 @@ Sets:
   paper-scale      the paper's box (section 7): unconfined growth and an open membrane (N 10,
                    D 0.5), seeds 1-3.
 
-Each run goes to RUNS/<law>-<design>-s<seed> on one kernel thread (finished runs are read back)
-and the observables at the recorded steps go to docs/results/<set>/porofilm.csv: HET, EPS,
-total, highest centre (um), particles with centre z in the material [12.5, 37.5) um and the
-objective [37.5, 50] um region.
+Each run goes to RUNS/<set>/<law>-<design>-s<seed> on one kernel thread (finished runs are read
+back; sets share design names such as unconfined growth but not their settings, so each set has
+its own folder) and the observables at the recorded steps go to
+docs/results/<set>/porofilm.csv: HET, EPS, total, highest centre (um), particles with centre z
+in the material [12.5, 37.5) um and the objective [37.5, 50] um region.
 
     python docs/results/measure_designs.py nufeb-scaffold --runs /tmp/nufeb-scaffold-runs --jobs 2
 """
@@ -137,7 +138,7 @@ def main() -> None:
             for seed in seeds_of(args.set, design, law)]
 
     def run_dir(law, design, seed):
-        return args.runs / f"{law}-{design.replace(' ', '-')}-s{seed}"
+        return args.runs / args.set / f"{law}-{design.replace(' ', '-')}-s{seed}"
 
     def simulate(run):
         law, design, seed = run
