@@ -20,10 +20,17 @@ PARTNER = np.uint32((1 << 31) - 1)
 
 
 @njit(cache=True, inline="always")
+def adhesion_end(outer_sum):
+    """Where EPS adhesion ends (m): NUFEB's fix epsadh binds a listed pair for
+    R_i + R_j < d < 2 (R_i + R_j), ``outer_sum`` R_i + R_j (m; a cell and a scaffold sphere alike)."""
+    return 2.0 * outer_sum
+
+
+@njit(cache=True, inline="always")
 def interaction_end(radius_sum, outer_sum):
     """The distance (m) beyond which a pair feels neither contact (d < r_i + r_j,
-    ``radius_sum``) nor adhesion (R_i + R_j < d < 2 (R_i + R_j), ``outer_sum`` R_i + R_j)."""
-    return max(radius_sum, 2.0 * outer_sum)
+    ``radius_sum``) nor adhesion (:func:`adhesion_end` of ``outer_sum`` R_i + R_j)."""
+    return max(radius_sum, adhesion_end(outer_sum))
 
 
 @njit(cache=True, inline="always")
@@ -147,7 +154,7 @@ def _pair_force(
     d_total = d * total
     contact = contact_stiffness * (radsum - d) * d_total - mi * contact_damping * mj * approach
     contact = contact if d < radsum else 0.0
-    adhesive = adheres & (d > outer_sum) & (d < 2.0 * outer_sum)
+    adhesive = adheres & (d > outer_sum) & (d < adhesion_end(outer_sum))
     adhesion = (ei + binding[j]) * adhesion_stiffness * (outer_sum - d) * d_total
     adhesion = adhesion if adhesive else 0.0
     scale = (contact + adhesion) / (total * dsq)

@@ -21,6 +21,7 @@ import math
 from numba import njit, prange
 
 from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient, sdf_and_gradient
+from porofilm.sim.kernels.forces import adhesion_end
 
 
 @njit(cache=True, inline="always")
@@ -125,7 +126,7 @@ def rigid_particle_scaffold_forces(
         r = radius[i]
         contact_reach = r + sphere_radius
         adhesion_from = outer_radius[i] + sphere_radius
-        adhesion_to = min(2.0 * adhesion_from, adhesion_cutoff[species[i]])
+        adhesion_to = min(adhesion_end(adhesion_from), adhesion_cutoff[species[i]])
         reach = max(contact_reach, adhesion_to)
         if analytic:
             gap = _slab_gap(params, positions[i, 2])
@@ -231,7 +232,7 @@ def lattice_candidates(
         yi = positions[i, 1]
         zi = positions[i, 2]
         # no adhesion before the next build beyond 2 (R + r_s) plus the particle's travel
-        cutoff = min(adhesion_cutoff[species[i]], 2.0 * (outer_radius[i] + sphere_radius) + margin)
+        cutoff = min(adhesion_cutoff[species[i]], adhesion_end(outer_radius[i] + sphere_radius) + margin)
         reach = max(radius[i] + sphere_radius + margin, cutoff)
         contact_sq = (radius[i] + sphere_radius + margin) ** 2
         written = starts[i] if fill else 0
@@ -305,7 +306,7 @@ def listed_lattice_scaffold_forces(
         zi = positions[i, 2]
         contact_reach = radius[i] + sphere_radius
         adhesion_from = outer_radius[i] + sphere_radius
-        adhesion_to = 2.0 * adhesion_from
+        adhesion_to = adhesion_end(adhesion_from)
         coefficient = (binding[i] + sphere_binding_mass) * adhesion_stiffness
         fx = 0.0
         fy = 0.0
