@@ -291,7 +291,7 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_block_cut(block_rows,
     np.testing.assert_allclose(forces, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
 
 
-def test_the_block_partition_depends_on_the_count_only_and_sums_to_the_same_forces(rng=np.random.default_rng(11)):
+def test_the_block_partition_depends_on_the_count_only_and_every_pass_sums_the_same_forces(rng=np.random.default_rng(11)):
     import numba
 
     from porofilm.cpu import usable_threads
@@ -305,15 +305,17 @@ def test_the_block_partition_depends_on_the_count_only_and_sums_to_the_same_forc
     results = []
     before = numba.get_num_threads()
     try:
-        for threads in sorted({1, 2, usable_threads()}):
+        # the parallel pass on 1, 2 and every usable thread, then the one-thread pass
+        for kernel, threads in [*((fk.particle_forces, t) for t in sorted({1, 2, usable_threads()})),
+                                (fk.particle_forces_one_thread, 1)]:
             numba.set_num_threads(min(threads, usable_threads()))
             forces = np.full((n, 3), np.nan)
-            fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n,
-                               box, periodic, cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s,
-                               p.adhesion_stiffness_per_s2, p.wall_stiffness_n_m, p.wall_damping_per_s,
-                               p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf,
-                               p.anchor_stiffness, p.drag_kg_s, np.zeros((n, 2, 3)), forces,
-                               *_blocks(offsets, indices, n, forces))
+            kernel(positions, velocities, radius, outer, mass, binding, offsets, indices, n,
+                   box, periodic, cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s,
+                   p.adhesion_stiffness_per_s2, p.wall_stiffness_n_m, p.wall_damping_per_s,
+                   p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf,
+                   p.anchor_stiffness, p.drag_kg_s, np.zeros((n, 2, 3)), forces,
+                   *_blocks(offsets, indices, n, forces))
             results.append(forces)
     finally:
         numba.set_num_threads(before)

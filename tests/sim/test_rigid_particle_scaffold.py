@@ -12,6 +12,7 @@ from porofilm.sim.kernels.scaffold import (
     lattice_candidates,
     lattice_columns,
     listed_lattice_scaffold_forces,
+    listed_lattice_scaffold_forces_one_thread,
     rigid_particle_scaffold_forces,
 )
 from porofilm.sim.scaffold_contact import ScaffoldContact, scaffold_sphere_cells, scaffold_sphere_lattice
@@ -144,13 +145,18 @@ def listed_forces(cells, reference, inner, outer, binding, lattice, box, cutoff,
     lattice_candidates(*arguments, np.zeros((0, 4)), False)
     points = np.zeros((starts[n], 4))
     lattice_candidates(*arguments, points, True)
-    forces = np.zeros((n, 3))
-    listed_lattice_scaffold_forces(
-        cells, inner_radius, outer_radius, np.full(n, binding), n, starts,
-        points, reference, np.array(box), SPHERE_RADIUS, SPHERES.particle_mass_kg,
-        mechanics.contact_stiffness_n_m, mechanics.adhesion_stiffness_per_s2, forces,
-    )
-    return forces
+    results = []
+    for kernel in (listed_lattice_scaffold_forces, listed_lattice_scaffold_forces_one_thread):
+        forces = np.zeros((n, 3))
+        kernel(
+            cells, inner_radius, outer_radius, np.full(n, binding), n, starts,
+            points, reference, np.array(box), SPHERE_RADIUS, SPHERES.particle_mass_kg,
+            mechanics.contact_stiffness_n_m, mechanics.adhesion_stiffness_per_s2, forces,
+        )
+        results.append(forces)
+    # the one-thread entry point computes the same bits
+    assert np.array_equal(results[0].view(np.uint64), results[1].view(np.uint64))
+    return results[0]
 
 
 def test_layer_law_repels_in_contact_and_attracts_in_the_adhesion_shell():

@@ -183,7 +183,8 @@ class Mechanics:
         """Contact, adhesion, walls, anchoring, drag and scaffold contact into state.forces."""
         params = self.scenario.mechanics
         n = state.count
-        force_kernels.particle_forces(
+        kernel = force_kernels.particle_forces_one_thread if self._one_thread else force_kernels.particle_forces
+        kernel(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
             self.binding, self.offsets, self.indices, n, self.box, self.periodic, self.list_cutoff,
             params.contact_stiffness_n_m, params.contact_damping_per_s, params.adhesion_stiffness_per_s2,
@@ -194,4 +195,4 @@ class Mechanics:
         )
         self._travel_since_forces = 0.0
         if self.scaffold_kernel is not None:
-            self.scaffold_kernel(state, self.binding)
+            self.scaffold_kernel(state, self.binding, self._one_thread)

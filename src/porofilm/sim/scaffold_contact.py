@@ -9,6 +9,7 @@ from porofilm.sim.kernels.scaffold import (
     lattice_candidates,
     lattice_columns,
     listed_lattice_scaffold_forces,
+    listed_lattice_scaffold_forces_one_thread,
     project_out_of_solid,
     rigid_particle_scaffold_forces,
     scaffold_forces,
@@ -80,9 +81,10 @@ class ScaffoldContact:
         lattice_candidates(*arguments, self.candidate_points, True)
         self.reference = reference
 
-    def __call__(self, state: ParticleState, binding: np.ndarray) -> None:
+    def __call__(self, state: ParticleState, binding: np.ndarray, one_thread: bool = False) -> None:
         """Add the scaffold's force on every live particle to ``state.forces``; ``binding``
-        (>= count,) kg: each particle's adhesion EPS mass."""
+        (>= count,) kg: each particle's adhesion EPS mass; ``one_thread``: the run's kernels
+        have one thread (the listed-points law then stays out of a parallel region)."""
         if self.signed_distance.shape[0] < state.capacity:
             self.signed_distance = np.zeros(state.capacity)
         m = self.mechanics
@@ -101,7 +103,8 @@ class ScaffoldContact:
                 m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces, self.signed_distance,
             )
         else:
-            listed_lattice_scaffold_forces(
+            kernel = listed_lattice_scaffold_forces_one_thread if one_thread else listed_lattice_scaffold_forces
+            kernel(
                 state.positions, state.radius, state.outer_radius, binding, state.count,
                 self.candidate_starts, self.candidate_points, self.reference, self.box,
                 0.5 * spheres.particle_diameter_m, spheres.particle_mass_kg,

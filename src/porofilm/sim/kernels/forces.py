@@ -290,6 +290,71 @@ def _first_block_reaching(block_high, block, first_row):
     return lowest
 
 
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _block_forces(
+    b, positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
+    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness,
+    wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
+    anchor_stiffness, drag, wall_shear, forces, spill, block_rows, block_high, block_base,
+):
+    """Block b of :func:`particle_forces`: its rows' forces, and -F on their partners, into
+    ``forces`` (b = 0) or the block's stretch of ``spill``. One compiled function for both
+    entry points, so that they compute the same bits."""
+    length_x = box[0]
+    length_y = box[1]
+    first = b * block_rows
+    buffer = forces if b == 0 else spill[block_base[b] - first:]
+    for i in range(first, block_high[b]):
+        buffer[i, 0] = 0.0
+        buffer[i, 1] = 0.0
+        buffer[i, 2] = 0.0
+    for i in range(first, min(count, first + block_rows)):
+        fx, fy, fz = _wall_and_body_force(
+            i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
+            wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
+            anchor_stiffness, drag, wall_shear,
+        )
+        xi = positions[i, 0]
+        yi = positions[i, 1]
+        zi = positions[i, 2]
+        wrap_x = periodic[0] and (xi < list_cutoff or xi > length_x - list_cutoff)
+        wrap_y = periodic[1] and (yi < list_cutoff or yi > length_y - list_cutoff)
+        fx, fy, fz = _row_forces(
+            fx, fy, fz, i, offsets, indices, xi, yi, zi, velocities[i, 0], velocities[i, 1], velocities[i, 2],
+            radius[i], outer_radius[i], mass[i], binding[i], positions, velocities, radius, outer_radius, mass,
+            binding, length_x, length_y, wrap_x, wrap_y, contact_stiffness, contact_damping, adhesion_stiffness,
+            buffer,
+        )
+        buffer[i, 0] += fx
+        buffer[i, 1] += fy
+        buffer[i, 2] += fz
+
+
+@njit(cache=True)
+def _gather_spill(c, forces, spill, count, block_rows, block_high, block_base):
+    """Rows of block c >= 1 of :func:`particle_forces`: what block 0 wrote to ``forces`` plus
+    the stretches of blocks 1..c that reach them, in block order."""
+    first = c * block_rows
+    lowest = max(1, _first_block_reaching(block_high, c, first))
+    for i in range(first, min(count, first + block_rows)):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        if i < block_high[0]:
+            fx = forces[i, 0]
+            fy = forces[i, 1]
+            fz = forces[i, 2]
+        for source in range(lowest, c + 1):
+            if i < block_high[source]:
+                k = block_base[source] - source * block_rows + i
+                fx += spill[k, 0]
+                fy += spill[k, 1]
+                fz += spill[k, 2]
+        forces[i, 0] = fx
+        forces[i, 1] = fy
+        forces[i, 2] = fz
+
+
 @njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
 def particle_forces(
     positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
@@ -329,62 +394,35 @@ def particle_forces(
     stretch would span every row.
     """
     blocks = block_high.shape[0]
-    length_x = box[0]
-    length_y = box[1]
-    periodic_x = periodic[0]
-    periodic_y = periodic[1]
     for b in prange(blocks):
-        first = b * block_rows
-        buffer = forces if b == 0 else spill[block_base[b] - first:]
-        for i in range(first, block_high[b]):
-            buffer[i, 0] = 0.0
-            buffer[i, 1] = 0.0
-            buffer[i, 2] = 0.0
-        for i in range(first, min(count, first + block_rows)):
-            fx, fy, fz = _wall_and_body_force(
-                i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
-                wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
-                anchor_stiffness, drag, wall_shear,
-            )
-            xi = positions[i, 0]
-            yi = positions[i, 1]
-            zi = positions[i, 2]
-            vxi = velocities[i, 0]
-            vyi = velocities[i, 1]
-            vzi = velocities[i, 2]
-            ri = radius[i]
-            outer_i = outer_radius[i]
-            mi = mass[i]
-            ei = binding[i]
-            wrap_x = periodic_x and (xi < list_cutoff or xi > length_x - list_cutoff)
-            wrap_y = periodic_y and (yi < list_cutoff or yi > length_y - list_cutoff)
-            fx, fy, fz = _row_forces(
-                fx, fy, fz, i, offsets, indices, xi, yi, zi, vxi, vyi, vzi, ri, outer_i, mi, ei, positions,
-                velocities, radius, outer_radius, mass, binding, length_x, length_y, wrap_x, wrap_y,
-                contact_stiffness, contact_damping, adhesion_stiffness, buffer,
-            )
-            buffer[i, 0] += fx
-            buffer[i, 1] += fy
-            buffer[i, 2] += fz
+        _block_forces(
+            b, positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
+            list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, wall_stiffness, wall_damping,
+            wall_tangential_stiffness, wall_friction, dt, update_history, history_reach, anchor_stiffness, drag,
+            wall_shear, forces, spill, block_rows, block_high, block_base,
+        )
     if blocks > 1:
-        zeroth_high = block_high[0]
         for c in prange(1, blocks):
-            first = c * block_rows
-            lowest = max(1, _first_block_reaching(block_high, c, first))
-            for i in range(first, min(count, first + block_rows)):
-                fx = 0.0
-                fy = 0.0
-                fz = 0.0
-                if i < zeroth_high:
-                    fx = forces[i, 0]
-                    fy = forces[i, 1]
-                    fz = forces[i, 2]
-                for source in range(lowest, c + 1):
-                    if i < block_high[source]:
-                        k = block_base[source] - source * block_rows + i
-                        fx += spill[k, 0]
-                        fy += spill[k, 1]
-                        fz += spill[k, 2]
-                forces[i, 0] = fx
-                forces[i, 1] = fy
-                forces[i, 2] = fz
+            _gather_spill(c, forces, spill, count, block_rows, block_high, block_base)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def particle_forces_one_thread(
+    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
+    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness,
+    wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
+    anchor_stiffness, drag, wall_shear, forces, spill, block_rows, block_high, block_base,
+):
+    """:func:`particle_forces` outside a parallel region, block after block: the same forces
+    bit for bit (the blocks are the same, and so is each one's arithmetic), without the cost of
+    entering a region, which on one thread can exceed the pass itself (docs/performance.md)."""
+    blocks = block_high.shape[0]
+    for b in range(blocks):
+        _block_forces(
+            b, positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
+            list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, wall_stiffness, wall_damping,
+            wall_tangential_stiffness, wall_friction, dt, update_history, history_reach, anchor_stiffness, drag,
+            wall_shear, forces, spill, block_rows, block_high, block_base,
+        )
+    for c in range(1, blocks):
+        _gather_spill(c, forces, spill, count, block_rows, block_high, block_base)

@@ -278,24 +278,18 @@ def lattice_candidates(
             starts[i + 1] += starts[i]
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
-def listed_lattice_scaffold_forces(
-    positions, radius, outer_radius, binding, count, starts, points, reference, box,
+LISTED_CHUNK = 512
+"""Particles per task of the parallel :func:`listed_lattice_scaffold_forces`."""
+
+
+@njit(cache=True, fastmath={"contract"})
+def _listed_forces_of_rows(
+    first_row, stop_row, positions, radius, outer_radius, binding, starts, points, reference, box,
     sphere_radius, sphere_binding_mass, contact_stiffness, adhesion_stiffness, forces,
 ):
-    """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, sphere by sphere,
-    over the points :func:`lattice_candidates` listed at the last build (``starts``, ``points``;
-    ``reference`` (count, 3) m the positions then).
-
-    Each sphere acts on a cell with NUFEB's pair laws, as in ``forces._pair_force``: contact
-    k_n (r + r_s - d) on inner radii, and, for the points marked as adhering at the build,
-    adhesion -(e + e_s) k_e (d - R - r_s) for R + r_s < d < 2 (R + r_s), with
-    ``sphere_binding_mass`` e_s (kg) and the cell's ``binding`` e (kg); normal damping is left out
-    as in :func:`rigid_particle_scaffold_forces`. A particle that crossed a periodic side since
-    the build (its x or y differs from the reference by more than half the box) is taken back
-    across it.
-    """
-    for i in prange(count):
+    """:func:`listed_lattice_scaffold_forces` for the particles [first_row, stop_row); one
+    compiled function for both entry points, so that they compute the same bits."""
+    for i in range(first_row, stop_row):
         first = starts[i]
         last = starts[i + 1]
         if first == last:
@@ -327,6 +321,44 @@ def listed_lattice_scaffold_forces(
         forces[i, 0] += fx
         forces[i, 1] += fy
         forces[i, 2] += fz
+
+
+@njit(cache=True, parallel=True)
+def listed_lattice_scaffold_forces(
+    positions, radius, outer_radius, binding, count, starts, points, reference, box,
+    sphere_radius, sphere_binding_mass, contact_stiffness, adhesion_stiffness, forces,
+):
+    """Add the force of a rigid-particle scaffold to ``forces`` (count, 3) N, sphere by sphere,
+    over the points :func:`lattice_candidates` listed at the last build (``starts``, ``points``;
+    ``reference`` (count, 3) m the positions then).
+
+    Each sphere acts on a cell with NUFEB's pair laws, as in ``forces._pair_force``: contact
+    k_n (r + r_s - d) on inner radii, and, for the points marked as adhering at the build,
+    adhesion -(e + e_s) k_e (d - R - r_s) for R + r_s < d < 2 (R + r_s), with
+    ``sphere_binding_mass`` e_s (kg) and the cell's ``binding`` e (kg); normal damping is left out
+    as in :func:`rigid_particle_scaffold_forces`. A particle that crossed a periodic side since
+    the build (its x or y differs from the reference by more than half the box) is taken back
+    across it.
+    """
+    for chunk in prange((count + LISTED_CHUNK - 1) // LISTED_CHUNK):
+        _listed_forces_of_rows(
+            chunk * LISTED_CHUNK, min(count, (chunk + 1) * LISTED_CHUNK), positions, radius, outer_radius, binding,
+            starts, points, reference, box, sphere_radius, sphere_binding_mass, contact_stiffness,
+            adhesion_stiffness, forces,
+        )
+
+
+@njit(cache=True)
+def listed_lattice_scaffold_forces_one_thread(
+    positions, radius, outer_radius, binding, count, starts, points, reference, box,
+    sphere_radius, sphere_binding_mass, contact_stiffness, adhesion_stiffness, forces,
+):
+    """:func:`listed_lattice_scaffold_forces` outside a parallel region: the same forces bit for
+    bit (each particle's sum is its own), without the cost of entering a region."""
+    _listed_forces_of_rows(
+        0, count, positions, radius, outer_radius, binding, starts, points, reference, box, sphere_radius,
+        sphere_binding_mass, contact_stiffness, adhesion_stiffness, forces,
+    )
 
 
 def lattice_columns(occupied):
