@@ -9,6 +9,7 @@ from porofilm.scenario import Scenario
 from porofilm.sim.kernels import forces as force_kernels
 from porofilm.sim.kernels import integrate
 from porofilm.sim.kernels import neighbors
+from porofilm.sim.kernels.twin import for_kernel_threads
 from porofilm.sim.state import ParticleState
 
 
@@ -116,14 +117,14 @@ class Mechanics:
         )
         if self._kept.shape[0] < n:
             self._kept = np.zeros(state.capacity, dtype=np.int64)
-        pairs = force_kernels.drop_pairs_out_of_reach(
+        pairs = for_kernel_threads(force_kernels.drop_pairs_out_of_reach)(
             offsets, indices, positions, state.radius, state.outer_radius, state.species, self.adhesion_cutoff, n,
             self.box, self.periodic, self.scenario.mechanics.verlet_skin_m, self._kept,
         )
         self.offsets, self.indices = offsets, indices[:pairs]
         if self.binding.shape[0] < n:
             self.binding = np.zeros(state.capacity)
-        force_kernels.binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
+        for_kernel_threads(force_kernels.binding_masses)(state.species, state.mass, state.eps_mass, n, self.binding)
         if self.cells_bind_with_mass:
             self.binding[:n] = state.mass[:n]
         self.reference = positions[:n].copy()
@@ -144,8 +145,8 @@ class Mechanics:
         blocks, self.block_rows = force_kernels.block_layout(n)
         self.block_high = np.zeros(blocks, dtype=np.int64)
         self.block_base = np.zeros(blocks, dtype=np.int64)
-        rows = force_kernels.block_extents(self.offsets, self.indices, n, self.block_rows, self.block_high,
-                                           self.block_base)
+        extents = for_kernel_threads(force_kernels.block_extents)
+        rows = extents(self.offsets, self.indices, n, self.block_rows, self.block_high, self.block_base)
         if self.force_spill.shape[0] < rows:
             self.force_spill = np.zeros((int(1.5 * rows), 3))
 

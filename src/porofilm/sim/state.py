@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from porofilm.sim.kernels.permute import gather_particles
+from porofilm.sim.kernels.twin import for_kernel_threads
 
 HET = 0
 EPS = 1
@@ -128,7 +129,7 @@ class ParticleState:
             raise ValueError(f"order must have shape ({self.count},), got {order.shape}")
         current = [getattr(self, name) for name in _ARRAY_FIELDS]
         spare = [self._spare_like(name, array) for name, array in zip(_ARRAY_FIELDS, current)]
-        gather_particles(order, *current, *spare)
+        for_kernel_threads(gather_particles)(order, *current, *spare)
         for array, gathered in zip(current, spare):
             array[: self.count] = gathered[: self.count]
 

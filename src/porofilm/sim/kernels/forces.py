@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from porofilm.sim.kernels.neighbors import minimum_image
+from porofilm.sim.kernels.twin import parallel_kernel
 
 ADHERES = np.uint32(1 << 31)
 """Bit of a listed partner index: the pair was within its adhesion cutoff at the list build."""
@@ -39,7 +40,7 @@ def adhesion_mass(species, mass, eps_mass, i):
     return mass[i] if species[i] == 1 else eps_mass[i]
 
 
-@njit(cache=True, parallel=True)
+@parallel_kernel()
 def binding_masses(species, mass, eps_mass, count, binding):
     """Fill ``binding`` (count,) kg with :func:`adhesion_mass` of every live particle."""
     for i in prange(count):
@@ -188,7 +189,7 @@ def _row_forces(
     return fx, fy, fz
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@parallel_kernel(error_model="numpy")
 def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, species, adhesion_cutoff, count, box,
                             periodic, travel, kept):
     """Mark the adhesion pairs of the half list ``offsets`` (count+1,) / ``indices`` and remove
@@ -251,7 +252,7 @@ def block_layout(count: int) -> tuple[int, int]:
     return blocks, max(1, -(-count // blocks))
 
 
-@njit(cache=True, parallel=True)
+@parallel_kernel()
 def block_extents(offsets, indices, count, block_rows, high, base):
     """For block b (rows [b block_rows, (b+1) block_rows) of the half list ``offsets`` /
     ``indices``): ``high[b]`` one past the last row it writes (its own rows and their

@@ -15,6 +15,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from porofilm.sim.kernels.twin import for_kernel_threads, parallel_kernel
+
 
 Z_SLICES_PER_CELL = 8
 """Cells are a cutoff wide in x and y and an eighth of one high. The z cells of a column are
@@ -119,7 +121,7 @@ def _gap(offset, below, above):
     return 0.0
 
 
-@njit(cache=True, parallel=True)
+@parallel_kernel()
 def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, out, capacity, fills):
     """For every particle i, the j > i within radius_i + radius_j + reach, column by column.
 
@@ -258,7 +260,8 @@ class NeighbourListBuilder:
         while True:
             if self._out.shape[0] < blocks * capacity:
                 self._out = np.empty(blocks * capacity, dtype=np.uint32)
-            _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, self._out, capacity, fills)
+            for_kernel_threads(_scan_pairs)(positions, radius, starts, n_cells, box, periodic, reach, counts,
+                                            self._out, capacity, fills)
             widest_block = int(fills.max())
             if widest_block < capacity:
                 break

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-from numba import njit, prange
+from numba import prange
+
+from porofilm.sim.kernels.twin import parallel_kernel
 
 
-@njit(cache=True, parallel=True)
+@parallel_kernel()
 def gather_particles(
     order, positions, velocities, forces, wall_shear, species, radius, outer_radius, mass, eps_mass, ident,
     to_positions, to_velocities, to_forces, to_wall_shear, to_species, to_radius, to_outer_radius, to_mass,
