@@ -4,8 +4,8 @@ Sets:
   nufeb-scaffold   the comparison with NUFEB v1's frozen-particle scaffolds (section 2): the
                    25 x 25 x 50 um column of NUFEB's reference runs (250 HET, grid 15 x 15 x 30,
                    15000 steps, NUFEB-mode nutrients), four designs, both rigid-particle
-                   contact laws, seeds 1-3 (under the default law: unconfined growth
-                   seeds 1-6, the sphere packing 1-12, the membrane 1-9);
+                   contact laws, seeds 1-3 (under the default law: unconfined growth and
+                   the lattice seeds 1-6, the sphere packing and the membrane 1-12);
   quick-mechanism  the quick scenario's mechanism (section 6): unconfined growth, an open
                    membrane (N 4, D 0.5: the paper's N 10 pitch) and a blocked one (N 6, D 0.1:
                    the paper's N 15, D 0.1), seeds 1-3;
@@ -45,7 +45,7 @@ SETS = {
         # the sphere packing's front is the closest comparison with NUFEB, and the membrane the
         # most chaotic: more seeds there
         "seeds": {"spheres": tuple(range(1, 13)), "unconfined": (1, 2, 3, 4, 5, 6),
-                  "membrane": tuple(range(1, 10))},
+                  "lattice": (1, 2, 3, 4, 5, 6), "membrane": tuple(range(1, 13))},
     },
     "quick-mechanism": {
         "designs": {"unconfined": ("unconfined", None, None), "open membrane": ("membrane", 4, 0.5),

@@ -66,6 +66,17 @@ def mean_difference(values, reference, decimals=0) -> str:
     return f"{fmt.format(difference)} ({difference / error:+.1f})"
 
 
+def rank_test(values, reference) -> str:
+    """Two-sided Mann-Whitney p that porofilm's and NUFEB's seeds come from one distribution
+    ('-' when every value is the same): free of the normal shape that the standard error
+    assumes, which the membrane's heavy-tailed counts do not have."""
+    if len(set(values) | set(reference)) < 2:
+        return "-"
+    from scipy.stats import mannwhitneyu
+
+    return f"{mannwhitneyu(values, reference, alternative='two-sided').pvalue:.2f}"
+
+
 def nufeb_scaffold_table() -> str:
     folder = HERE / "nufeb-scaffold"
     nufeb = grouped(read_rows(folder / "nufeb.csv"), "design", "step")
@@ -83,8 +94,8 @@ def nufeb_scaffold_table() -> str:
             n = len(porofilm[(law, design, str(steps[0]))]["het"])
             header += f" porofilm `{law}` ({n} seeds) |"
             rule += " --- |"
-        header += f" `{shown[0]}` minus NUFEB (in standard errors) |"
-        rule += " --- |"
+        header += f" `{shown[0]}` minus NUFEB (in standard errors) | rank test p |"
+        rule += " --- | --- |"
         lines += [header, rule]
         for step in steps:
             reference = nufeb[(design, str(step))]
@@ -95,8 +106,9 @@ def nufeb_scaffold_table() -> str:
                     values = porofilm[(law, design, str(step))][quantity]
                     mark = "" if overlaps(values, reference[quantity]) else " (outside)"
                     cells.append(spread(values, decimals) + mark)
-                cells.append(mean_difference(porofilm[(shown[0], design, str(step))][quantity], reference[quantity],
-                                             decimals))
+                default = porofilm[(shown[0], design, str(step))][quantity]
+                cells.append(mean_difference(default, reference[quantity], decimals))
+                cells.append(rank_test(default, reference[quantity]))
                 lines.append(f"| {step}, {label} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
