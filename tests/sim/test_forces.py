@@ -307,7 +307,7 @@ def test_the_block_partition_depends_on_the_count_only_and_every_pass_sums_the_s
     try:
         # the parallel pass on 1, 2 and every usable thread, then the one-thread pass
         for kernel, threads in [*((fk.particle_forces, t) for t in sorted({1, 2, usable_threads()})),
-                                (fk.particle_forces_one_thread, 1)]:
+                                (fk.particle_forces.one_thread, 1)]:
             numba.set_num_threads(min(threads, usable_threads()))
             forces = np.full((n, 3), np.nan)
             kernel(positions, velocities, radius, outer, mass, binding, offsets, indices, n,

@@ -12,7 +12,6 @@ from porofilm.sim.kernels.scaffold import (
     lattice_candidates,
     lattice_columns,
     listed_lattice_scaffold_forces,
-    listed_lattice_scaffold_forces_one_thread,
     rigid_particle_scaffold_forces,
 )
 from porofilm.sim.scaffold_contact import ScaffoldContact, scaffold_sphere_cells, scaffold_sphere_lattice
@@ -146,7 +145,7 @@ def listed_forces(cells, reference, inner, outer, binding, lattice, box, cutoff,
     points = np.zeros((starts[n], 4))
     lattice_candidates(*arguments, points, True)
     results = []
-    for kernel in (listed_lattice_scaffold_forces, listed_lattice_scaffold_forces_one_thread):
+    for kernel in (listed_lattice_scaffold_forces, listed_lattice_scaffold_forces.one_thread):
         forces = np.zeros((n, 3))
         kernel(
             cells, inner_radius, outer_radius, np.full(n, binding), n, starts,

@@ -184,7 +184,7 @@ class Mechanics:
         """Contact, adhesion, walls, anchoring, drag and scaffold contact into state.forces."""
         params = self.scenario.mechanics
         n = state.count
-        kernel = force_kernels.particle_forces_one_thread if self._one_thread else force_kernels.particle_forces
+        kernel = force_kernels.particle_forces.one_thread if self._one_thread else force_kernels.particle_forces
         kernel(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
             self.binding, self.offsets, self.indices, n, self.box, self.periodic, self.list_cutoff,

@@ -9,7 +9,6 @@ from porofilm.sim.kernels.scaffold import (
     lattice_candidates,
     lattice_columns,
     listed_lattice_scaffold_forces,
-    listed_lattice_scaffold_forces_one_thread,
     project_out_of_solid,
     rigid_particle_scaffold_forces,
     scaffold_forces,
@@ -103,7 +102,7 @@ class ScaffoldContact:
                 m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces, self.signed_distance,
             )
         else:
-            kernel = listed_lattice_scaffold_forces_one_thread if one_thread else listed_lattice_scaffold_forces
+            kernel = listed_lattice_scaffold_forces.one_thread if one_thread else listed_lattice_scaffold_forces
             kernel(
                 state.positions, state.radius, state.outer_radius, binding, state.count,
                 self.candidate_starts, self.candidate_points, self.reference, self.box,

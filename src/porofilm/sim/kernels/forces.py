@@ -356,7 +356,7 @@ def _gather_spill(c, forces, spill, count, block_rows, block_high, block_base):
         forces[i, 2] = fz
 
 
-@njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
+@parallel_kernel(error_model="numpy")
 def particle_forces(
     positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
     list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness,
@@ -405,25 +405,3 @@ def particle_forces(
     if blocks > 1:
         for c in prange(1, blocks):
             _gather_spill(c, forces, spill, count, block_rows, block_high, block_base)
-
-
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
-def particle_forces_one_thread(
-    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
-    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness,
-    wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
-    anchor_stiffness, drag, wall_shear, forces, spill, block_rows, block_high, block_base,
-):
-    """:func:`particle_forces` outside a parallel region, block after block: the same forces
-    bit for bit (the blocks are the same, and so is each one's arithmetic), without the cost of
-    entering a region, which on one thread can exceed the pass itself (docs/performance.md)."""
-    blocks = block_high.shape[0]
-    for b in range(blocks):
-        _block_forces(
-            b, positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
-            list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, wall_stiffness, wall_damping,
-            wall_tangential_stiffness, wall_friction, dt, update_history, history_reach, anchor_stiffness, drag,
-            wall_shear, forces, spill, block_rows, block_high, block_base,
-        )
-    for c in range(1, blocks):
-        _gather_spill(c, forces, spill, count, block_rows, block_high, block_base)

@@ -22,6 +22,7 @@ from numba import njit, prange
 
 from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient, sdf_and_gradient
 from porofilm.sim.kernels.forces import adhesion_end
+from porofilm.sim.kernels.twin import parallel_kernel
 
 
 @njit(cache=True, inline="always")
@@ -323,7 +324,7 @@ def _listed_forces_of_rows(
         forces[i, 2] += fz
 
 
-@njit(cache=True, parallel=True)
+@parallel_kernel()
 def listed_lattice_scaffold_forces(
     positions, radius, outer_radius, binding, count, starts, points, reference, box,
     sphere_radius, sphere_binding_mass, contact_stiffness, adhesion_stiffness, forces,
@@ -346,19 +347,6 @@ def listed_lattice_scaffold_forces(
             starts, points, reference, box, sphere_radius, sphere_binding_mass, contact_stiffness,
             adhesion_stiffness, forces,
         )
-
-
-@njit(cache=True)
-def listed_lattice_scaffold_forces_one_thread(
-    positions, radius, outer_radius, binding, count, starts, points, reference, box,
-    sphere_radius, sphere_binding_mass, contact_stiffness, adhesion_stiffness, forces,
-):
-    """:func:`listed_lattice_scaffold_forces` outside a parallel region: the same forces bit for
-    bit (each particle's sum is its own), without the cost of entering a region."""
-    _listed_forces_of_rows(
-        0, count, positions, radius, outer_radius, binding, starts, points, reference, box, sphere_radius,
-        sphere_binding_mass, contact_stiffness, adhesion_stiffness, forces,
-    )
 
 
 def lattice_columns(occupied):

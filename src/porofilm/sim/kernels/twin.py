@@ -19,10 +19,10 @@ def parallel_kernel(**options):
     returned kernel's ``one_thread`` attribute, where ``prange`` runs as ``range``.
 
     For kernels without fast-math flags and without a reduction across a ``prange``: both then
-    compile to the same IEEE operations in the same order and give the same bits. (Kernels with
-    fast-math flags share one compiled body between their two entry points instead, as
-    ``forces.particle_forces`` does.) The twin's qualified name ends in ``_one_thread``, so that
-    numba caches the two apart.
+    compile to the same IEEE operations in the same order and give the same bits. Arithmetic
+    that needs fast-math flags goes in the functions such a kernel calls, compiled once and
+    shared by both (``forces.particle_forces`` and its ``_block_forces``). The twin's qualified
+    name ends in ``_one_thread``, so that numba caches the two apart.
     """
     if "parallel" in options or "fastmath" in options:
         raise ValueError("parallel_kernel sets parallel itself and takes no fastmath")
