@@ -196,4 +196,4 @@ class Mechanics:
         )
         self._travel_since_forces = 0.0
         if self.scaffold_kernel is not None:
-            self.scaffold_kernel(state, self.binding, self._one_thread)
+            self.scaffold_kernel(state, self.binding)

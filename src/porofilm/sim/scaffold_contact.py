@@ -13,6 +13,7 @@ from porofilm.sim.kernels.scaffold import (
     rigid_particle_scaffold_forces,
     scaffold_forces,
 )
+from porofilm.sim.kernels.twin import for_kernel_threads
 from porofilm.sim.mechanics import largest_radii_at_start
 from porofilm.sim.state import ParticleState
 
@@ -80,10 +81,9 @@ class ScaffoldContact:
         lattice_candidates(*arguments, self.candidate_points, True)
         self.reference = reference
 
-    def __call__(self, state: ParticleState, binding: np.ndarray, one_thread: bool = False) -> None:
+    def __call__(self, state: ParticleState, binding: np.ndarray) -> None:
         """Add the scaffold's force on every live particle to ``state.forces``; ``binding``
-        (>= count,) kg: each particle's adhesion EPS mass; ``one_thread``: the run's kernels
-        have one thread (the listed-points law then stays out of a parallel region)."""
+        (>= count,) kg: each particle's adhesion EPS mass."""
         if self.signed_distance.shape[0] < state.capacity:
             self.signed_distance = np.zeros(state.capacity)
         m = self.mechanics
@@ -102,8 +102,7 @@ class ScaffoldContact:
                 m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces, self.signed_distance,
             )
         else:
-            kernel = listed_lattice_scaffold_forces.one_thread if one_thread else listed_lattice_scaffold_forces
-            kernel(
+            for_kernel_threads(listed_lattice_scaffold_forces)(
                 state.positions, state.radius, state.outer_radius, binding, state.count,
                 self.candidate_starts, self.candidate_points, self.reference, self.box,
                 0.5 * spheres.particle_diameter_m, spheres.particle_mass_kg,
