@@ -50,7 +50,8 @@ DEFAULT = "porofilm"
 PEERS = ("optuna-gp", "bayes_opt", "botorch", "random")
 CHECKPOINTS = (10, 20, 40)
 VARIANT_KEYS = {"lengthscale_penalty": "_LENGTHSCALE_PENALTY", "noise_prior": "_NOISE_PRIOR",
-                "outputscale_prior": "_OUTPUTSCALE_PRIOR", "lengthscale_floor": "_LENGTHSCALE_FLOOR"}
+                "outputscale_prior": "_OUTPUTSCALE_PRIOR", "lengthscale_floor": "_LENGTHSCALE_FLOOR",
+                "dimension_scaled_prior": "_DIMENSION_SCALED_PRIOR"}
 """Variant keys that set a module constant of porofilm.optimize.gp for the run."""
 
 

@@ -9,8 +9,8 @@ with one thread, the ratio to the NumPy version, the CPU cost per particle relat
 smallest N (linearity) and the peak memory per particle. Each porofilm figure is the median
 of consecutive 20-step trials (5, or 3 at 10^6; the machine is shared and noisy).
 
-It times the integrator's passes alone (``integrate.kick_drift_one_thread``, measuring the
-displacement and not, and ``half_kick_one_thread``) against the same arithmetic in NumPy, CPU ns
+It times the integrator's passes alone (``integrate.kick_drift.one_thread``, measuring the
+displacement and not, and ``half_kick.one_thread``) against the same arithmetic in NumPy, CPU ns
 per particle, medians of alternating rounds.
 
 It then times the force pass alone with its fixed block partition (``forces.block_layout``,
@@ -271,15 +271,15 @@ def integrator_costs(n: int, rounds: int = 7, passes: int = 50) -> dict[str, tup
 
     cases = {
         "kick and drift": (
-            lambda: integrate.kick_drift_one_thread(positions, velocities, forces, mass, reference, n, half_dt, dt,
+            lambda: integrate.kick_drift.one_thread(positions, velocities, forces, mass, reference, n, half_dt, dt,
                                                     limit, box, periodic, False, half_skin),
             lambda: numpy_kick_drift(False)),
         "kick and drift, measuring": (
-            lambda: integrate.kick_drift_one_thread(positions, velocities, forces, mass, reference, n, half_dt, dt,
+            lambda: integrate.kick_drift.one_thread(positions, velocities, forces, mass, reference, n, half_dt, dt,
                                                     limit, box, periodic, True, half_skin),
             lambda: numpy_kick_drift(True)),
         "closing kick": (
-            lambda: integrate.half_kick_one_thread(velocities, forces, mass, n, half_dt, limit),
+            lambda: integrate.half_kick.one_thread(velocities, forces, mass, n, half_dt, limit),
             lambda: numpy_kick(velocities)),
     }
     costs = {}

@@ -39,7 +39,7 @@ def _expected(positions, velocities, forces, mass, reference, stale_distance):
     return x, v, bad, stale
 
 
-@pytest.mark.parametrize("kernel", [integrate.kick_drift, integrate.kick_drift_one_thread])
+@pytest.mark.parametrize("kernel", [integrate.kick_drift, integrate.kick_drift.one_thread])
 def test_kick_drift_caps_wraps_and_counts_like_the_reference(kernel):
     n = 3 * integrate.CHUNK + 17  # several chunks of the parallel pass
     positions, velocities, forces, mass, reference = _particles(n)
@@ -57,7 +57,7 @@ def test_kick_drift_reports_no_stale_particle_unless_asked_and_all_without_a_ref
     n = 500
     positions, velocities, forces, mass, reference = _particles(n, seed=1)
     args = (forces, mass)
-    _, stale = integrate.kick_drift_one_thread(positions, velocities, *args, reference, n, HALF_DT, DT, LIMIT, BOX,
+    _, stale = integrate.kick_drift.one_thread(positions, velocities, *args, reference, n, HALF_DT, DT, LIMIT, BOX,
                                                PERIODIC, False, 0.0)
     assert stale == 0
     _, stale = integrate.kick_drift(positions, velocities, *args, reference[:10], n, HALF_DT, DT, LIMIT, BOX,
@@ -70,7 +70,7 @@ def test_the_parallel_passes_give_the_one_thread_values_bit_for_bit():
     one = _particles(n, seed=2)
     many = tuple(a.copy() for a in one)
     assert integrate.kick_drift(*many, n, HALF_DT, DT, LIMIT, BOX, PERIODIC, True, 1e-7) == \
-        integrate.kick_drift_one_thread(*one, n, HALF_DT, DT, LIMIT, BOX, PERIODIC, True, 1e-7)
+        integrate.kick_drift.one_thread(*one, n, HALF_DT, DT, LIMIT, BOX, PERIODIC, True, 1e-7)
     integrate.half_kick(many[1], many[2], many[3], n, HALF_DT, LIMIT)
-    integrate.half_kick_one_thread(one[1], one[2], one[3], n, HALF_DT, LIMIT)
+    integrate.half_kick.one_thread(one[1], one[2], one[3], n, HALF_DT, LIMIT)
     assert all(np.array_equal(a, b) for a, b in zip(one, many))

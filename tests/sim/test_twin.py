@@ -6,7 +6,7 @@ import numpy as np
 from porofilm.sim.kernels import forces as fk
 from porofilm.sim.kernels.neighbors import build_neighbour_list, cell_grid, cell_keys, cell_starts
 from porofilm.sim.kernels.permute import gather_particles
-from porofilm.sim.kernels.twin import for_kernel_threads
+from porofilm.sim.kernels.twin import for_kernel_threads, kernel_for
 
 
 def test_for_kernel_threads_picks_the_twin_on_one_thread():
@@ -19,6 +19,8 @@ def test_for_kernel_threads_picks_the_twin_on_one_thread():
             assert for_kernel_threads(fk.binding_masses) is fk.binding_masses
     finally:
         numba.set_num_threads(before)
+    assert kernel_for(fk.particle_forces, 1) is fk.particle_forces.one_thread
+    assert kernel_for(fk.particle_forces, 3) is fk.particle_forces
 
 
 def test_the_list_pruning_and_the_re_sort_of_a_twin_equal_the_parallel_kernels(rng=np.random.default_rng(5)):

@@ -184,15 +184,26 @@ _OUTPUTSCALE_BOUNDS = (1e-3, 1e3)
 # learned s trades against l (larger s, longer l), and with it a = 0.3 did better than 0.1,
 # 0.2 and 0.25 on Branin-MI at 20 evaluations (docs/optimize.md has all the variants).
 _LENGTHSCALE_PENALTY = 0.3
+# Instead of the symmetric prior: the dimension-scaled log-normal prior of Hvarfner et al.
+# (2024), log l ~ N(sqrt(2) + log(d) / 2, sqrt(3)), for comparison on the benchmark suite.
+_DIMENSION_SCALED_PRIOR = False
+
+
+def _lengthscale_priors(d: int) -> tuple[tuple[float, float] | None, float]:
+    """The (mu, sigma) log-normal prior and the symmetric penalty a for d length scales."""
+    if _DIMENSION_SCALED_PRIOR:
+        return (math.sqrt(2.0) + 0.5 * math.log(d), math.sqrt(3.0)), 0.0
+    return None, _LENGTHSCALE_PENALTY
 
 
 def _fit_problem(model: SingleTaskGP, settings: GPSettings) -> FitProblem:
     d = model.train_inputs[0].shape[-1]
     if settings.paper:
         return FitProblem(1, (1e-5, 1e5), True, (1e-5, 1e5), False, (1e-12, 1.0), None, None)
+    lengthscale_prior, lengthscale_penalty = _lengthscale_priors(d)
     return FitProblem(
         d, (_LENGTHSCALE_FLOOR, 1e4), settings.learn_outputscale, _OUTPUTSCALE_BOUNDS, settings.noisy,
-        (settings.min_noise, 10.0), None, _NOISE_PRIOR, _LENGTHSCALE_PENALTY,
+        (settings.min_noise, 10.0), lengthscale_prior, _NOISE_PRIOR, lengthscale_penalty,
         outputscale_gamma=_OUTPUTSCALE_PRIOR,
     )
 

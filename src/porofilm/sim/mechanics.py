@@ -9,7 +9,7 @@ from porofilm.scenario import Scenario
 from porofilm.sim.kernels import forces as force_kernels
 from porofilm.sim.kernels import integrate
 from porofilm.sim.kernels import neighbors
-from porofilm.sim.kernels.twin import for_kernel_threads
+from porofilm.sim.kernels.twin import kernel_for
 from porofilm.sim.state import ParticleState
 
 
@@ -65,7 +65,7 @@ class Mechanics:
         self.cells_bind_with_mass = False
         self._kept = np.zeros(0, dtype=np.int64)
         self.list_builder = neighbors.NeighbourListBuilder()
-        self._one_thread = True
+        self._kernel_threads = 1
 
     @staticmethod
     def adhesion_cutoffs(scenario: Scenario) -> np.ndarray:
@@ -99,6 +99,8 @@ class Mechanics:
         run passes the positions of the last build so that it gets the very same list.
         """
         n = state.count
+        # the run sets its kernel threads before each build (cpu.KernelThreads.adapt)
+        self._kernel_threads = numba.get_num_threads()
         positions = state.positions if reference is None else reference
         reach = self.interaction_reach(state) + self.scenario.mechanics.verlet_skin_m
         largest = float(state.live("radius").max(initial=0.0))
@@ -117,22 +119,20 @@ class Mechanics:
         )
         if self._kept.shape[0] < n:
             self._kept = np.zeros(state.capacity, dtype=np.int64)
-        pairs = for_kernel_threads(force_kernels.drop_pairs_out_of_reach)(
+        pairs = kernel_for(force_kernels.drop_pairs_out_of_reach, self._kernel_threads)(
             offsets, indices, positions, state.radius, state.outer_radius, state.species, self.adhesion_cutoff, n,
             self.box, self.periodic, self.scenario.mechanics.verlet_skin_m, self._kept,
         )
         self.offsets, self.indices = offsets, indices[:pairs]
         if self.binding.shape[0] < n:
             self.binding = np.zeros(state.capacity)
-        for_kernel_threads(force_kernels.binding_masses)(state.species, state.mass, state.eps_mass, n, self.binding)
+        kernel_for(force_kernels.binding_masses, self._kernel_threads)(state.species, state.mass, state.eps_mass, n, self.binding)
         if self.cells_bind_with_mass:
             self.binding[:n] = state.mass[:n]
         self.reference = positions[:n].copy()
         if self.scaffold_kernel is not None:
             self.scaffold_kernel.rebuild(state, self.reference)
         self._lay_out_force_blocks(n)
-        # the run sets its kernel threads before each build (cpu.KernelThreads.adapt)
-        self._one_thread = numba.get_num_threads() == 1
         # a resumed run has moved since its reference, by an unknown amount
         self.travel_bound = 0.0 if reference is None else np.inf
         self._stale = 0
@@ -145,7 +145,7 @@ class Mechanics:
         blocks, self.block_rows = force_kernels.block_layout(n)
         self.block_high = np.zeros(blocks, dtype=np.int64)
         self.block_base = np.zeros(blocks, dtype=np.int64)
-        extents = for_kernel_threads(force_kernels.block_extents)
+        extents = kernel_for(force_kernels.block_extents, self._kernel_threads)
         rows = extents(self.offsets, self.indices, n, self.block_rows, self.block_high, self.block_base)
         if self.force_spill.shape[0] < rows:
             self.force_spill = np.zeros((int(1.5 * rows), 3))
@@ -155,7 +155,7 @@ class Mechanics:
         bad particles (not finite, or through a wall)."""
         half_skin = 0.5 * self.scenario.mechanics.verlet_skin_m
         measure = self.travel_bound + speed_limit * dt > half_skin
-        kernel = integrate.kick_drift_one_thread if self._one_thread else integrate.kick_drift
+        kernel = kernel_for(integrate.kick_drift, self._kernel_threads)
         bad, stale = kernel(
             state.positions, state.velocities, state.forces, state.mass, self.reference, state.count,
             half_dt, dt, speed_limit, self.box, self.periodic, measure, half_skin,
@@ -169,7 +169,7 @@ class Mechanics:
 
     def half_kick(self, state: ParticleState, half_dt: float, speed_limit: float) -> None:
         """The closing half kick of a step (``integrate.half_kick``)."""
-        kernel = integrate.half_kick_one_thread if self._one_thread else integrate.half_kick
+        kernel = kernel_for(integrate.half_kick, self._kernel_threads)
         kernel(state.velocities, state.forces, state.mass, state.count, half_dt, speed_limit)
 
     def needs_rebuild(self, state: ParticleState) -> bool:
@@ -184,7 +184,7 @@ class Mechanics:
         """Contact, adhesion, walls, anchoring, drag and scaffold contact into state.forces."""
         params = self.scenario.mechanics
         n = state.count
-        kernel = force_kernels.particle_forces.one_thread if self._one_thread else force_kernels.particle_forces
+        kernel = kernel_for(force_kernels.particle_forces, self._kernel_threads)
         kernel(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass,
             self.binding, self.offsets, self.indices, n, self.box, self.periodic, self.list_cutoff,

@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit, prange
 
 from porofilm.sim.kernels.neighbors import minimum_image
+from porofilm.sim.kernels.twin import parallel_kernel
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -29,34 +30,30 @@ def _kicked(velocities, forces, mass, i, half_dt, speed_limit):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _half_kick_range(velocities, forces, mass, first, stop, half_dt, speed_limit):
-    """:func:`half_kick` of particles first .. stop - 1 (flat views)."""
-    for i in range(first, stop):
+def _half_kick_chunk(velocities, forces, mass, half_dt, speed_limit):
+    """:func:`half_kick` of one chunk's particles: ``mass`` (k,) and flat (3 k,) views."""
+    for i in range(mass.shape[0]):
         vx, vy, vz = _kicked(velocities, forces, mass, i, half_dt, speed_limit)
         velocities[3 * i] = vx
         velocities[3 * i + 1] = vy
         velocities[3 * i + 2] = vz
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@parallel_kernel(error_model="numpy")
 def half_kick(velocities, forces, mass, count, half_dt, speed_limit):
     """v += half_dt f / m, then rescale v so that |v| <= speed_limit (m/s); ``velocities``
     and ``forces`` (rows >= count, 3) C-contiguous."""
     flat_v = velocities.reshape(-1)
     flat_f = forces.reshape(-1)
     for chunk in prange(_chunks(count)):
-        _half_kick_range(flat_v, flat_f, mass, chunk * CHUNK, min(count, (chunk + 1) * CHUNK), half_dt, speed_limit)
-
-
-@njit(cache=True, error_model="numpy")
-def half_kick_one_thread(velocities, forces, mass, count, half_dt, speed_limit):
-    """:func:`half_kick` outside a parallel region: the same values, without the cost of
-    entering one (docs/performance.md)."""
-    _half_kick_range(velocities.reshape(-1), forces.reshape(-1), mass, 0, count, half_dt, speed_limit)
+        first, stop = chunk * CHUNK, min(count, (chunk + 1) * CHUNK)
+        _half_kick_chunk(flat_v[3 * first:3 * stop], flat_f[3 * first:3 * stop], mass[first:stop], half_dt, speed_limit)
 
 
 CHUNK = 4096
-"""Particles per chunk of the parallel integrator passes."""
+"""Particles per chunk of the parallel integrator passes. Each chunk's loop runs over views of
+its own rows from index 0: over a range first .. stop of the whole arrays it does not vectorize
+(half kick 8-16 ns per particle against 3 on views)."""
 
 
 @njit(cache=True, inline="always")
@@ -65,13 +62,13 @@ def _chunks(count):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _kick_drift_range(positions, velocities, forces, mass, first, stop, half_dt, dt, speed_limit, box, periodic):
-    """:func:`kick_drift` of particles first .. stop - 1, on flat (3 count,) views; returns the
-    number of bad particles."""
+def _kick_drift_chunk(positions, velocities, forces, mass, half_dt, dt, speed_limit, box, periodic):
+    """:func:`kick_drift` of one chunk's particles: ``mass`` (k,) and flat (3 k,) views;
+    returns the number of bad particles."""
     length_x, length_y, length_z = box[0], box[1], box[2]
     periodic_x, periodic_y = periodic[0], periodic[1]
     bad = 0
-    for i in range(first, stop):
+    for i in range(mass.shape[0]):
         vx, vy, vz = _kicked(velocities, forces, mass, i, half_dt, speed_limit)
         velocities[3 * i] = vx
         velocities[3 * i + 1] = vy
@@ -88,15 +85,15 @@ def _kick_drift_range(positions, velocities, forces, mass, first, stop, half_dt,
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _stale_in_range(positions, reference, first, stop, box, periodic, stale_distance):
-    """How many of particles first .. stop - 1 lie farther than ``stale_distance`` (m) from
-    ``reference`` (flat views). Its own loop, and a count rather than a maximum, so that both
-    it and the kick's loop vectorize."""
+def _stale_in_chunk(positions, reference, box, periodic, stale_distance):
+    """How many of one chunk's particles lie farther than ``stale_distance`` (m) from
+    ``reference`` (flat (3 k,) views). Its own loop, and a count rather than a maximum, so that
+    both it and the kick's loop vectorize."""
     length_x, length_y = box[0], box[1]
     periodic_x, periodic_y = periodic[0], periodic[1]
     stale_sq = stale_distance * stale_distance
     stale = 0
-    for i in range(first, stop):
+    for i in range(positions.shape[0] // 3):
         dx = minimum_image(positions[3 * i] - reference[3 * i], length_x, periodic_x)
         dy = minimum_image(positions[3 * i + 1] - reference[3 * i + 1], length_y, periodic_y)
         dz = positions[3 * i + 2] - reference[3 * i + 2]
@@ -104,7 +101,25 @@ def _stale_in_range(positions, reference, first, stop, box, periodic, stale_dist
     return stale
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
+def _kick_drift_one_thread(
+    positions, velocities, forces, mass, reference, count, half_dt, dt, speed_limit, box, periodic, measure_displacement,
+    stale_distance,
+):
+    """:func:`kick_drift` on one thread, in one pass over all particles: the same values (its
+    reductions are counts). The twin compiled from kick_drift's chunked source took 10-25 %
+    longer a particle where it measured the displacement."""
+    measured = measure_displacement and reference.shape[0] >= count
+    flat_x = positions.reshape(-1)[: 3 * count]
+    bad = _kick_drift_chunk(flat_x, velocities.reshape(-1)[: 3 * count], forces.reshape(-1)[: 3 * count], mass[:count],
+                            half_dt, dt, speed_limit, box, periodic)
+    stale = 0
+    if measured:
+        stale = _stale_in_chunk(flat_x, reference.reshape(-1)[: 3 * count], box, periodic, stale_distance)
+    return bad, _stale_count(measure_displacement, measured, stale, count)
+
+
+@parallel_kernel(one_thread=_kick_drift_one_thread, error_model="numpy")
 def kick_drift(
     positions, velocities, forces, mass, reference, count, half_dt, dt, speed_limit, box, periodic, measure_displacement,
     stale_distance,
@@ -129,28 +144,12 @@ def kick_drift(
     chunk_stale = np.zeros(chunks, dtype=np.int64)
     for chunk in prange(chunks):
         first, stop = chunk * CHUNK, min(count, (chunk + 1) * CHUNK)
-        chunk_bad[chunk] = _kick_drift_range(flat_x, flat_v, flat_f, mass, first, stop, half_dt, dt, speed_limit, box,
-                                             periodic)
+        rows = slice(3 * first, 3 * stop)
+        chunk_bad[chunk] = _kick_drift_chunk(flat_x[rows], flat_v[rows], flat_f[rows], mass[first:stop], half_dt, dt,
+                                             speed_limit, box, periodic)
         if measured:
-            chunk_stale[chunk] = _stale_in_range(flat_x, flat_reference, first, stop, box, periodic, stale_distance)
+            chunk_stale[chunk] = _stale_in_chunk(flat_x[rows], flat_reference[rows], box, periodic, stale_distance)
     return chunk_bad.sum(), _stale_count(measure_displacement, measured, chunk_stale.sum(), count)
-
-
-@njit(cache=True, error_model="numpy")
-def kick_drift_one_thread(
-    positions, velocities, forces, mass, reference, count, half_dt, dt, speed_limit, box, periodic, measure_displacement,
-    stale_distance,
-):
-    """:func:`kick_drift` outside a parallel region: the same values (its reductions are
-    counts), without the cost of entering one (docs/performance.md)."""
-    measured = measure_displacement and reference.shape[0] >= count
-    flat_x = positions.reshape(-1)
-    bad = _kick_drift_range(flat_x, velocities.reshape(-1), forces.reshape(-1), mass, 0, count, half_dt, dt,
-                            speed_limit, box, periodic)
-    stale = 0
-    if measured:
-        stale = _stale_in_range(flat_x, reference.reshape(-1), 0, count, box, periodic, stale_distance)
-    return bad, _stale_count(measure_displacement, measured, stale, count)
 
 
 @njit(cache=True, inline="always")

@@ -14,9 +14,11 @@ import numba
 from numba import njit
 
 
-def parallel_kernel(**options):
+def parallel_kernel(one_thread=None, **options):
     """Decorator: compile the function with ``parallel=True`` (returned) and without it, as the
-    returned kernel's ``one_thread`` attribute, where ``prange`` runs as ``range``.
+    returned kernel's ``one_thread`` attribute, where ``prange`` runs as ``range``; or take
+    ``one_thread``, a compiled function of the same arguments and results written for one
+    thread, as that attribute.
 
     For kernels without fast-math flags and without a reduction across a ``prange``: both then
     compile to the same IEEE operations in the same order and give the same bits. Arithmetic
@@ -29,6 +31,9 @@ def parallel_kernel(**options):
 
     def decorate(py_func):
         kernel = njit(cache=True, parallel=True, **options)(py_func)
+        if one_thread is not None:
+            kernel.one_thread = one_thread
+            return kernel
         twin = types.FunctionType(py_func.__code__, py_func.__globals__, py_func.__name__, py_func.__defaults__,
                                   py_func.__closure__)
         twin.__qualname__ = f"{py_func.__qualname__}_one_thread"
@@ -39,7 +44,13 @@ def parallel_kernel(**options):
     return decorate
 
 
+def kernel_for(kernel, threads: int):
+    """``kernel.one_thread`` for kernels running on ``threads`` == 1, else ``kernel`` (a
+    :func:`parallel_kernel`)."""
+    return kernel.one_thread if threads == 1 else kernel
+
+
 def for_kernel_threads(kernel):
-    """``kernel.one_thread`` when the calling thread runs numba kernels on one thread, else
-    ``kernel`` (a :func:`parallel_kernel`)."""
-    return kernel.one_thread if numba.get_num_threads() == 1 else kernel
+    """:func:`kernel_for` the calling thread's numba kernel threads (about 1.5 us to ask;
+    a caller in a per-step loop keeps the count it read at a neighbour-list build)."""
+    return kernel_for(kernel, numba.get_num_threads())
