@@ -7,8 +7,9 @@ GPSampler (``deterministic_objective`` set on deterministic problems) and BoTorc
 qLogExpectedImprovement of the best observed value, ``optimize_acqf`` with 10 restarts from
 512 raw points, integer inputs rounded). Every method starts from the same scrambled Sobol
 designs of each seed, then runs to ``--evals`` evaluations. ``--variant NAME=JSON`` adds a
-porofilm method with changed settings, e.g. ``--variant 'a01={"lengthscale_penalty": 0.1}'``
-(keys: SamplerSettings fields, or GP constants listed in ``VARIANT_KEYS``).
+porofilm method with changed settings, e.g. the symmetric length-scale prior with a = 0.1,
+``--variant 'a01={"dimension_scaled_prior": false, "lengthscale_penalty": 0.1}'`` (keys:
+SamplerSettings fields, or GP constants listed in ``VARIANT_KEYS``).
 
 Each finished run is appended to the ``--record`` JSON-lines file (problem, method, seed,
 evals, n_init, the noise-free value of every evaluated design, whether each was observed as

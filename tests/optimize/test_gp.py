@@ -7,6 +7,7 @@ import torch
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 
+from porofilm.optimize import gp as gp_module
 from porofilm.optimize.gp import (
     DTYPE,
     GPSettings,
@@ -93,14 +94,30 @@ def test_fitted_objective_is_the_exact_marginal_likelihood_plus_log_normal_prior
     assert negative_log_posterior(*args, gamma).item() == pytest.approx(loss - log_gamma, rel=1e-12)
 
 
-def test_the_symmetric_length_scale_prior_keeps_an_irrelevant_input_long_but_finite():
-    """An input that y does not depend on gets a long length scale, held finite by the prior's
-    l^2 term (without it the fit runs to the upper bound of 1e4)."""
+def _two_input_fit():
+    """Length scales (2,) of the default surrogate on y = sin(6 x_0), 25 points: x_1 irrelevant."""
     g = torch.Generator().manual_seed(3)
     x = torch.rand(25, 2, generator=g, dtype=DTYPE)
     y = torch.sin(6.0 * x[:, :1])
     model = fit_surrogate(x, y, GPSettings(noisy=False))
-    lengthscales = model.covar_module.base_kernel.lengthscale.detach().reshape(-1)
+    return model.covar_module.base_kernel.lengthscale.detach().reshape(-1)
+
+
+def test_the_dimension_scaled_prior_lets_an_irrelevant_input_run_long():
+    """The default log-normal prior is nearly flat towards long scales: an input that y does
+    not depend on gets a length scale far beyond the cube's width (and still inside the
+    upper bound of 1e4), the relevant one a scale of the wave's."""
+    lengthscales = _two_input_fit()
+    assert 0.2 < lengthscales[0] < 1.0
+    assert 50.0 < lengthscales[1] < 5e3
+    assert lengthscales[1] > 50.0 * lengthscales[0]
+
+
+def test_the_symmetric_length_scale_prior_keeps_an_irrelevant_input_long_but_finite(monkeypatch):
+    """The alternative prior -a (l^2 + 1/l^2) holds the irrelevant input's scale at a few
+    units by its l^2 term (without it the fit runs to the upper bound of 1e4)."""
+    monkeypatch.setattr(gp_module, "_DIMENSION_SCALED_PRIOR", False)
+    lengthscales = _two_input_fit()
     assert lengthscales[0] < 0.6
     assert 3.0 < lengthscales[1] < 20.0
     assert lengthscales[1] > 5.0 * lengthscales[0]

@@ -6,8 +6,9 @@ for porofilm's models, raw relaxed coordinates for the seed recipe); ``train_y``
 
 Two recipes:
 - porofilm (default): a learned kernel scale s times a Matern 5/2 kernel with one length
-  scale per input (ARD) on the unit cube, a symmetric length-scale prior
-  log p(l) = -0.3 (l^2 + 1/l^2) and a gamma prior G(2, 1) on s, outputs standardized
+  scale per input (ARD) on the unit cube, the dimension-scaled log-normal length-scale prior
+  of Hvarfner et al. (2024), log l ~ N(sqrt(2) + log(d)/2, sqrt(3)) for d inputs, and a gamma
+  prior G(2, 1) on s, outputs standardized
   (``learn_outputscale=False`` holds s at 1). A noisy objective (``noisy=True``: simulations
   are stochastic) gets a learned Gaussian noise with the log-normal prior of Hvarfner et al.
   (2024); a deterministic one a tiny fixed noise (``deterministic_noise``), so that the model
@@ -96,10 +97,10 @@ def build_gp(train_x: torch.Tensor, train_y: torch.Tensor, settings: GPSettings)
         )
         likelihood = _fixed_noise_likelihood()
     else:
-        # Fitted with the symmetric length-scale prior (likelihood.FitProblem.lengthscale_penalty)
-        # and the gamma prior on s, started at their modes l = 1 and s = 1; the noise prior is
-        # that of Hvarfner et al. (2024), "Vanilla Bayesian optimization performs great in high
-        # dimensions": log noise ~ N(-4, 1).
+        # Fitted with the length-scale prior of _lengthscale_priors and the gamma prior on s,
+        # started at l = 1 and s = 1; the priors on l and on the noise are those of Hvarfner et
+        # al. (2024), "Vanilla Bayesian optimization performs great in high dimensions":
+        # log noise ~ N(-4, 1).
         covar = ScaleKernel(
             Matern52Kernel(
                 ard_num_dims=d,
@@ -179,14 +180,15 @@ _OUTPUTSCALE_PRIOR = (2.0, 1.0)
 _OUTPUTSCALE_BOUNDS = (1e-3, 1e3)
 
 
-# a of the symmetric length-scale prior -a (l^2 + 1/l^2). With s fixed at 1, a = 0.1 beat the
-# log-normal prior of Hvarfner et al. (2024) over 20 seeds x 40 evaluations of bench_bo. A
-# learned s trades against l (larger s, longer l), and with it a = 0.3 did better than 0.1,
-# 0.2 and 0.25 on Branin-MI at 20 evaluations (docs/optimize.md has all the variants).
+# The length-scale prior: the dimension-scaled log-normal prior of Hvarfner et al. (2024),
+# log l ~ N(sqrt(2) + log(d) / 2, sqrt(3)), chosen on the tuning half of bench_bo_suite over
+# the symmetric prior -a (l^2 + 1/l^2) with a = 0.3 (docs/optimize.md), which stays as the
+# alternative (_DIMENSION_SCALED_PRIOR = False; the benchmarks' variant key
+# dimension_scaled_prior). With s fixed at 1, a = 0.1 had beaten the log-normal prior over 20
+# seeds x 40 evaluations of bench_bo; with the learned s, a = 0.3 did better than 0.1, 0.2 and
+# 0.25 on Branin-MI at 20 evaluations.
+_DIMENSION_SCALED_PRIOR = True
 _LENGTHSCALE_PENALTY = 0.3
-# Instead of the symmetric prior: the dimension-scaled log-normal prior of Hvarfner et al.
-# (2024), log l ~ N(sqrt(2) + log(d) / 2, sqrt(3)), for comparison on the benchmark suite.
-_DIMENSION_SCALED_PRIOR = False
 
 
 def _lengthscale_priors(d: int) -> tuple[tuple[float, float] | None, float]:
