@@ -126,7 +126,8 @@ class Mechanics:
         self.offsets, self.indices = offsets, indices[:pairs]
         if self.binding.shape[0] < n:
             self.binding = np.zeros(state.capacity)
-        kernel_for(force_kernels.binding_masses, self._kernel_threads)(state.species, state.mass, state.eps_mass, n, self.binding)
+        binding_masses = kernel_for(force_kernels.binding_masses, self._kernel_threads)
+        binding_masses(state.species, state.mass, state.eps_mass, n, self.binding)
         if self.cells_bind_with_mass:
             self.binding[:n] = state.mass[:n]
         self.reference = positions[:n].copy()
