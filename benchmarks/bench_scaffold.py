@@ -21,6 +21,7 @@ import time
 import dataclasses
 import itertools
 
+import numba
 import numpy as np
 
 from porofilm.geometry import make_scaffold
@@ -71,7 +72,7 @@ def main(n: int) -> None:
         contact = ScaffoldContact(scaffold, law_scenario)
         binding = np.zeros(in_fluid.capacity)
         reference = in_fluid.live("positions").copy()
-        build = median_seconds(lambda: contact.rebuild(in_fluid, reference), repeats=5)
+        build = median_seconds(lambda: contact.rebuild(in_fluid, reference, numba.get_num_threads()), repeats=5)
         seconds = median_seconds(lambda: contact(in_fluid, binding))
         m = in_fluid.count
         touching = int(np.count_nonzero(scaffold.sdf(in_fluid.live("positions")) < in_fluid.radius[:m]))

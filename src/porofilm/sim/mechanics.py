@@ -132,7 +132,7 @@ class Mechanics:
             self.binding[:n] = state.mass[:n]
         self.reference = positions[:n].copy()
         if self.scaffold_kernel is not None:
-            self.scaffold_kernel.rebuild(state, self.reference)
+            self.scaffold_kernel.rebuild(state, self.reference, self._kernel_threads)
         self._lay_out_force_blocks(n)
         # a resumed run has moved since its reference, by an unknown amount
         self.travel_bound = 0.0 if reference is None else np.inf

@@ -13,7 +13,7 @@ from porofilm.sim.kernels.scaffold import (
     rigid_particle_scaffold_forces,
     scaffold_forces,
 )
-from porofilm.sim.kernels.twin import for_kernel_threads
+from porofilm.sim.kernels.twin import kernel_for
 from porofilm.sim.mechanics import largest_radii_at_start
 from porofilm.sim.state import ParticleState
 
@@ -59,12 +59,14 @@ class ScaffoldContact:
         self.candidate_starts = np.zeros(1, dtype=np.int64)
         self.candidate_points = np.zeros((0, 4))
         self.reference = np.zeros((0, 3))
+        self._kernel_threads = 1
 
-    def rebuild(self, state: ParticleState, reference: np.ndarray) -> None:
+    def rebuild(self, state: ParticleState, reference: np.ndarray, kernel_threads: int) -> None:
         """At a neighbour-list build: list, for the sphere-by-sphere law, the lattice points each
         particle may meet before the next build and those it adheres to until then
         (``kernels.scaffold.lattice_candidates``, from ``reference`` (count, 3) m, the positions
-        of the build)."""
+        of the build); ``kernel_threads``: the numba threads of the steps until the next build."""
+        self._kernel_threads = kernel_threads
         if self.law != "nufeb":
             return
         n = state.count
@@ -102,7 +104,7 @@ class ScaffoldContact:
                 m.adhesion_stiffness_per_s2, self.adhesion_cutoff, state.forces, self.signed_distance,
             )
         else:
-            for_kernel_threads(listed_lattice_scaffold_forces)(
+            kernel_for(listed_lattice_scaffold_forces, self._kernel_threads)(
                 state.positions, state.radius, state.outer_radius, binding, state.count,
                 self.candidate_starts, self.candidate_points, self.reference, self.box,
                 0.5 * spheres.particle_diameter_m, spheres.particle_mass_kg,
