@@ -48,11 +48,25 @@ def binding_masses(species, mass, eps_mass, count, binding):
 
 
 @njit(cache=True, inline="always")
-def _wall_and_body_force(
-    i, positions, velocities, radius, outer_radius, mass, binding, z_high, wall_stiffness, wall_damping,
-    wall_tangential_stiffness, wall_friction, dt, update_history, history_reach, anchor_stiffness, drag, wall_shear,
+def _feels_a_wall(z, r, outer_r, e, z_high, history_reach, anchor_stiffness):
+    """Whether a particle at height z (m), inner and outer radii r and outer_r (m) and binding
+    EPS mass e (kg) feels a wall or its anchoring, or keeps a wall's shear history that may need
+    a reset (see :func:`_add_wall_forces`). Most particles of a colony do not."""
+    nearer = min(z, z_high - z)
+    return nearer < r + history_reach or (anchor_stiffness > 0.0 and e > 0.0 and nearer * nearer <= 2.0 * outer_r * outer_r)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _add_wall_forces(
+    fx, fy, fz, i, positions, velocities, radius, outer_radius, mass, binding, z_high, wall_stiffness, wall_damping,
+    wall_tangential_stiffness, wall_friction, dt, update_history, history_reach, anchor_stiffness, wall_shear,
 ):
-    """Force on particle i (N) from the walls at z = 0 and z = z_high, anchoring and drag.
+    """(fx, fy, fz) N plus the force on particle i from the walls at z = 0 and z = z_high and
+    their anchoring, for a particle that :func:`_feels_a_wall`.
+
+    Compiled apart from the force pass and called only for those particles: inlined, its
+    rarely taken branches cost the pass about 30 ns a particle (a colony at step 6000, 204 of
+    8111 particles near a wall: 38 against 8 ns for the wall and drag part of the row).
 
     Wall contact (LAMMPS wall/gran hooke/history, no tangential damping): for a particle whose
     inner radius overlaps a wall, normal force k_w (r - d) - m_i gamma_w v_n along the wall
@@ -64,19 +78,9 @@ def _wall_and_body_force(
     particle farther than r + history_reach is zero and is not read.
     Anchoring (NUFEB fix walladh): with binding mass e > 0 and distance d to the nearer wall
     with d^2 <= 2 R^2, F = k_anc e (R - d) along that wall's normal (R the outer radius).
-    Drag (LAMMPS fix viscous): F = -drag v, drag in kg/s.
     """
     z = positions[i, 2]
     r = radius[i]
-    fx = -drag * velocities[i, 0]
-    fy = -drag * velocities[i, 1]
-    fz = -drag * velocities[i, 2]
-    # most particles are out of reach of both walls: the conditions below, all false at once
-    nearer = min(z, z_high - z)
-    if nearer >= r + history_reach and (
-        anchor_stiffness <= 0.0 or binding[i] <= 0.0 or nearer * nearer > 2.0 * outer_radius[i] * outer_radius[i]
-    ):
-        return fx, fy, fz
     for wall in range(2):
         if wall == 0:
             d = z
@@ -310,14 +314,19 @@ def _block_forces(
         buffer[i, 1] = 0.0
         buffer[i, 2] = 0.0
     for i in range(first, min(count, first + block_rows)):
-        fx, fy, fz = _wall_and_body_force(
-            i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
-            wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
-            anchor_stiffness, drag, wall_shear,
-        )
         xi = positions[i, 0]
         yi = positions[i, 1]
         zi = positions[i, 2]
+        # drag (LAMMPS fix viscous): F = -drag v, drag in kg/s
+        fx = -drag * velocities[i, 0]
+        fy = -drag * velocities[i, 1]
+        fz = -drag * velocities[i, 2]
+        if _feels_a_wall(zi, radius[i], outer_radius[i], binding[i], box[2], history_reach, anchor_stiffness):
+            fx, fy, fz = _add_wall_forces(
+                fx, fy, fz, i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
+                wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
+                anchor_stiffness, wall_shear,
+            )
         wrap_x = periodic[0] and (xi < list_cutoff or xi > length_x - list_cutoff)
         wrap_y = periodic[1] and (yi < list_cutoff or yi > length_y - list_cutoff)
         fx, fy, fz = _row_forces(
@@ -381,9 +390,10 @@ def particle_forces(
     branches cost more than the arithmetic they would skip. A particle farther than
     ``list_cutoff`` from both ends of a periodic axis skips the minimum image on it: any partner
     it interacts with is then closer than half the box on that axis.
-    Per particle, :func:`_wall_and_body_force` (walls at z = 0 and z = box[2], k_w N/m,
-    gamma_w 1/s, k_t N/m, friction coefficient, dt s and reach m for the shear history, anchoring
-    k_anc 1/s^2, drag kg/s), evaluated in the same pass, while the particle's data are loaded.
+    Per particle, drag F = -drag v (LAMMPS fix viscous, kg/s) and, near a wall,
+    :func:`_add_wall_forces` (walls at z = 0 and z = box[2], k_w N/m, gamma_w 1/s, k_t N/m,
+    friction coefficient, dt s and reach m for the shear history, anchoring k_anc 1/s^2),
+    evaluated in the same pass, while the particle's data are loaded.
 
     The rows are cut into blocks of ``block_rows`` (:func:`block_layout`, fixed by the count);
     block 0 accumulates F_i and -F_i on j into ``forces``, block b >= 1 into its own stretch of
