@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient, sdf_and_gradient
@@ -283,13 +284,23 @@ LISTED_CHUNK = 512
 """Particles per task of the parallel :func:`listed_lattice_scaffold_forces`."""
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def _listed_forces_of_rows(
     first_row, stop_row, positions, radius, outer_radius, binding, starts, points, reference, box,
     sphere_radius, sphere_binding_mass, contact_stiffness, adhesion_stiffness, forces,
 ):
     """:func:`listed_lattice_scaffold_forces` for the particles [first_row, stop_row); one
-    compiled function for both entry points, so that they compute the same bits."""
+    compiled function for both entry points, so that they compute the same bits.
+
+    Each particle's points are taken twice: first each point's force over distance, in a loop
+    without a dependence from point to point, which the compiler vectorizes (4 points at a time
+    in AVX2, over the flat view of ``points``: its rows as (total, 4) have a stride the compiler
+    cannot see); then the sum of the force vectors in point order, as one loop would add them."""
+    longest = 0
+    for i in range(first_row, stop_row):
+        longest = max(longest, starts[i + 1] - starts[i])
+    scale = np.empty(longest)
+    flat = points.reshape(-1)
     for i in range(first_row, stop_row):
         first = starts[i]
         last = starts[i + 1]
@@ -303,22 +314,25 @@ def _listed_forces_of_rows(
         adhesion_from = outer_radius[i] + sphere_radius
         adhesion_to = adhesion_end(adhesion_from)
         coefficient = (binding[i] + sphere_binding_mass) * adhesion_stiffness
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        for q in range(first, last):
-            dx = xi - points[q, 0]
-            dy = yi - points[q, 1]
-            dz = zi - points[q, 2]
+        # a view from the particle's first point: indexed from 0, the loop vectorizes
+        own = flat[4 * first: 4 * last]
+        for k in range(last - first):
+            dx = xi - own[4 * k]
+            dy = yi - own[4 * k + 1]
+            dz = zi - own[4 * k + 2]
             d = math.sqrt(dx * dx + dy * dy + dz * dz)
             # selected, not branched on: which law applies is as good as random from point to point
             contact = contact_stiffness * (contact_reach - d) if d < contact_reach else 0.0
-            adhesive = (points[q, 3] > 0.0) & (d > adhesion_from) & (d < adhesion_to)
+            adhesive = (own[4 * k + 3] > 0.0) & (d > adhesion_from) & (d < adhesion_to)
             adhesion = -coefficient * (d - adhesion_from) if adhesive else 0.0
-            scale = (contact + adhesion) / d
-            fx += scale * dx
-            fy += scale * dy
-            fz += scale * dz
+            scale[k] = (contact + adhesion) / d
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        for k in range(last - first):
+            fx += scale[k] * (xi - own[4 * k])
+            fy += scale[k] * (yi - own[4 * k + 1])
+            fz += scale[k] * (zi - own[4 * k + 2])
         forces[i, 0] += fx
         forces[i, 1] += fy
         forces[i, 2] += fz
@@ -353,8 +367,6 @@ def lattice_columns(occupied):
     """Each column's occupied z range of a sphere lattice ``occupied`` (n_x, n_y, n_z) bool:
     (n_x, n_y, 2) int64, the first occupied index and one past the last (0, 0 for an empty
     column)."""
-    import numpy as np
-
     n_z = occupied.shape[2]
     any_point = occupied.any(axis=2)
     first = np.where(any_point, occupied.argmax(axis=2), 0)
