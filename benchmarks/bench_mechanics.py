@@ -144,8 +144,8 @@ def numpy_step_seconds(scenario: Scenario, state: ParticleState, steps: int) -> 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
 def thread_block_forces(
-    positions, velocities, radius, outer_radius, mass, binding, species, offsets, indices, count, box, periodic,
-    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, adhesion_cutoff,
+    positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
+    list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness,
     wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
     anchor_stiffness, drag, wall_shear, forces, buffers,
 ):
@@ -161,11 +161,16 @@ def thread_block_forces(
             buffer[i, 1] = 0.0
             buffer[i, 2] = 0.0
         for i in range(t * block, min(count, (t + 1) * block)):
-            fx, fy, fz = force_kernels._wall_and_body_force(
-                i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
-                wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
-                anchor_stiffness, drag, wall_shear,
-            )
+            fx = -drag * velocities[i, 0]
+            fy = -drag * velocities[i, 1]
+            fz = -drag * velocities[i, 2]
+            if force_kernels._feels_a_wall(positions[i, 2], radius[i], outer_radius[i], binding[i], box[2],
+                                           history_reach, anchor_stiffness):
+                fx, fy, fz = force_kernels._add_wall_forces(
+                    fx, fy, fz, i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
+                    wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
+                    anchor_stiffness, wall_shear,
+                )
             xi = positions[i, 0]
             yi = positions[i, 1]
             wrap_x = periodic[0] and (xi < list_cutoff or xi > box[0] - list_cutoff)
@@ -173,8 +178,8 @@ def thread_block_forces(
             fx, fy, fz = force_kernels._row_forces(
                 fx, fy, fz, i, offsets, indices, xi, yi, positions[i, 2], velocities[i, 0], velocities[i, 1],
                 velocities[i, 2], radius[i], outer_radius[i], mass[i], binding[i], positions, velocities, radius,
-                outer_radius, mass, binding, species, box[0], box[1], wrap_x, wrap_y, contact_stiffness,
-                contact_damping, adhesion_stiffness, adhesion_cutoff, buffer,
+                outer_radius, mass, binding, box[0], box[1], wrap_x, wrap_y, contact_stiffness,
+                contact_damping, adhesion_stiffness, buffer,
             )
             buffer[i, 0] += fx
             buffer[i, 1] += fy
@@ -209,9 +214,8 @@ def partition_costs(n: int, threads: int, rounds: int = 7, passes: int = 10) -> 
     def old() -> None:
         thread_block_forces(
             state.positions, state.velocities, state.radius, state.outer_radius, state.mass, mechanics.binding,
-            state.species, mechanics.offsets, mechanics.indices, n, mechanics.box, mechanics.periodic,
+            mechanics.offsets, mechanics.indices, n, mechanics.box, mechanics.periodic,
             mechanics.list_cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
-            mechanics.adhesion_cutoff,
             p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m, p.wall_friction,
             scenario.integration.dt_s, False, np.inf, p.anchor_stiffness, p.drag_kg_s, state.wall_shear,
             old_forces, buffers,
