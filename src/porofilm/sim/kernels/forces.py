@@ -53,7 +53,9 @@ def _feels_a_wall(z, r, outer_r, e, z_high, history_reach, anchor_stiffness):
     EPS mass e (kg) feels a wall or its anchoring, or keeps a wall's shear history that may need
     a reset (see :func:`_add_wall_forces`). Most particles of a colony do not."""
     nearer = min(z, z_high - z)
-    return nearer < r + history_reach or (anchor_stiffness > 0.0 and e > 0.0 and nearer * nearer <= 2.0 * outer_r * outer_r)
+    return nearer < r + history_reach or (
+        anchor_stiffness > 0.0 and e > 0.0 and nearer * nearer <= 2.0 * outer_r * outer_r
+    )
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
