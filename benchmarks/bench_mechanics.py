@@ -154,36 +154,20 @@ def thread_block_forces(
     order afterwards; the sum depends on T."""
     threads = buffers.shape[0] + 1
     block = (count + threads - 1) // threads
+    # each thread's rows are one block of the force pass's own block function: it clears its
+    # buffer's rows from its first to the last, and row i of buffers[t - 1] is spill row
+    # (t - 1) capacity + i
+    capacity = buffers.shape[1]
+    spill = buffers.reshape(-1, 3)
+    block_high = np.full(threads, count, dtype=np.int64)
+    block_base = np.array([max(0, (t - 1) * capacity + t * block) for t in range(threads)], dtype=np.int64)
     for t in numba.prange(threads):
-        buffer = forces if t == 0 else buffers[t - 1]
-        for i in range(t * block, count):
-            buffer[i, 0] = 0.0
-            buffer[i, 1] = 0.0
-            buffer[i, 2] = 0.0
-        for i in range(t * block, min(count, (t + 1) * block)):
-            fx = -drag * velocities[i, 0]
-            fy = -drag * velocities[i, 1]
-            fz = -drag * velocities[i, 2]
-            if force_kernels._feels_a_wall(positions[i, 2], radius[i], outer_radius[i], binding[i], box[2],
-                                           history_reach, anchor_stiffness):
-                fx, fy, fz = force_kernels._add_wall_forces(
-                    fx, fy, fz, i, positions, velocities, radius, outer_radius, mass, binding, box[2], wall_stiffness,
-                    wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
-                    anchor_stiffness, wall_shear,
-                )
-            xi = positions[i, 0]
-            yi = positions[i, 1]
-            wrap_x = periodic[0] and (xi < list_cutoff or xi > box[0] - list_cutoff)
-            wrap_y = periodic[1] and (yi < list_cutoff or yi > box[1] - list_cutoff)
-            fx, fy, fz = force_kernels._row_forces(
-                fx, fy, fz, i, offsets, indices, xi, yi, positions[i, 2], velocities[i, 0], velocities[i, 1],
-                velocities[i, 2], radius[i], outer_radius[i], mass[i], binding[i], positions, velocities, radius,
-                outer_radius, mass, binding, box[0], box[1], wrap_x, wrap_y, contact_stiffness,
-                contact_damping, adhesion_stiffness, buffer,
-            )
-            buffer[i, 0] += fx
-            buffer[i, 1] += fy
-            buffer[i, 2] += fz
+        force_kernels._block_forces(
+            t, positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
+            list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, wall_stiffness, wall_damping,
+            wall_tangential_stiffness, wall_friction, dt, update_history, history_reach, anchor_stiffness, drag,
+            wall_shear, forces, spill, block, block_high, block_base,
+        )
     if threads > 1:
         for i in numba.prange(block, count):
             fx = forces[i, 0]
