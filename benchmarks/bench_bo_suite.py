@@ -1,8 +1,9 @@
 """porofilm's Bayesian optimization against its peers on the suite of benchmarks/bo_problems.py.
 
-Methods: porofilm's default (``logei``; deterministic model on deterministic problems, noisy
-on noisy ones), random search, bayes_opt (its defaults, EI with xi = 1e-4), Optuna's
-GPSampler (``deterministic_objective`` set on deterministic problems) and BoTorch's defaults
+Methods: porofilm's default (``SamplerSettings`` with only ``noisy`` and ``n_init`` set: logei
+and the deterministic model on deterministic problems, lognei and the noisy model on noisy
+ones), random search, bayes_opt (its defaults, EI with xi = 1e-4), Optuna's GPSampler
+(``deterministic_objective`` set on deterministic problems) and BoTorch's defaults
 (``botorch``: SingleTaskGP with its default priors, fitted by ``fit_gpytorch_mll``,
 qLogExpectedImprovement of the best observed value, ``optimize_acqf`` with 10 restarts from
 512 raw points, integer inputs rounded). Every method starts from the same scrambled Sobol

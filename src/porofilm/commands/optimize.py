@@ -101,6 +101,9 @@ def optimize_command(
     seed: Annotated[int, typer.Option(help="Study seed: fixes the Sobol start and every evaluation's seed.")] = 0,
     out: Annotated[str, typer.Option(metavar="DIR", help="Folder for the study database and run directories.")] = "studies",
     n_init: Annotated[int, typer.Option(help="Scrambled Sobol initial designs.")] = 10,
+    output_warping: Annotated[str | None, typer.Option(
+        help="Warping of the values the GP fits: none, power or copula (default: porofilm's, docs/optimize.md; "
+             "none for paper-ei and paper-ucb).")] = None,
     timeout: Annotated[float | None, typer.Option(help="Seconds an evaluation may run before it becomes a FAIL trial.")] = None,
     quiet: Annotated[bool, typer.Option(help="No progress display.")] = False,
     scenario: Annotated[str | None, typer.Option(
@@ -146,7 +149,7 @@ def optimize_command(
     with removed_if_failed_and_empty(out, out / "runs"):
         return _run_study(
             family, objective, acquisition, budget, workers, dask_scheduler, cluster, cluster_config, storage,
-            study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads, goals,
+            study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads, goals, output_warping,
         )
 
 
@@ -186,7 +189,7 @@ def study_goals(family: str | None, benchmark: str | None, objectives: str | Non
 
 
 def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, cluster, cluster_config, storage,
-               study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads, goals):
+               study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads, goals, output_warping=None):
     from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
     from porofilm.optimize.space import family_space
     from porofilm.optimize.study import optimize
@@ -244,6 +247,7 @@ def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, 
                 direction=direction,
                 n_init=n_init,
                 noisy=noisy,
+                output_warping=output_warping,
                 timeout_s=timeout,
                 executor=executor,
                 study_attrs={"family": label, "steps": steps, "objective_kind": kind},

@@ -66,6 +66,7 @@ from porofilm.optimize.acquisition import AcquisitionSettings, make_acquisition
 from porofilm.optimize.gp import DTYPE, GPSettings, fit_surrogate
 from porofilm.optimize.maximize import maximize_mixed
 from porofilm.optimize.space import DesignSpace, FloatParam, IntParam
+from porofilm.optimize.warping import WARPINGS, warp_values
 from porofilm.torch_threads import torch_threads as using_torch_threads
 from porofilm.validation import check_choice, check_int_range, check_non_negative
 
@@ -74,6 +75,10 @@ RELAXED_PREFIX = "relaxed_"
 FeasibleDesign = Callable[[Mapping[str, int | float]], bool]
 """design -> False where the design must not be proposed (its value is known without a run)."""
 _SOBOL_SEARCH_LIMIT = 1 << 12
+
+
+DEFAULT_WARPING = "power"
+"""The output warping of porofilm's acquisitions unless told (docs/optimize.md)."""
 
 
 def default_acquisition(noisy: bool) -> str:
@@ -104,6 +109,9 @@ class SamplerSettings:
     noisy: the objective is stochastic: the GP learns its noise, and f* (and the reported
         best) is the best posterior mean among evaluated points. Otherwise the GP has a tiny
         fixed noise and f* is the best observed value.
+    output_warping: the monotone warping of the values the GP fits
+        (:data:`porofilm.optimize.warping.WARPINGS`); None (default): :data:`DEFAULT_WARPING`,
+        or ``none`` for the seed recipe, which fits the values as bayes_opt did.
     """
 
     acquisition: str | None = None
@@ -115,6 +123,7 @@ class SamplerSettings:
     n_incumbents: int = 3
     fit_restarts: int = 2
     noisy: bool = True
+    output_warping: str | None = None
 
     def __post_init__(self) -> None:
         if self.acquisition is None:
@@ -127,6 +136,11 @@ class SamplerSettings:
         check_int_range("n_restarts", self.n_restarts, 1, 10_000)
         check_int_range("n_incumbents", self.n_incumbents, 0, 1000)
         check_int_range("fit_restarts", self.fit_restarts, 1, 100)
+        if self.output_warping is None:
+            object.__setattr__(self, "output_warping", "none" if self.paper else DEFAULT_WARPING)
+        check_choice("output_warping", self.output_warping, WARPINGS)
+        if self.paper and self.output_warping != "none":
+            raise InputError("output_warping", self.output_warping, "must be none for the seed recipe (paper-ei, paper-ucb)")
 
     @property
     def paper(self) -> bool:
@@ -392,6 +406,7 @@ class _DesignSampler(BaseSampler):
         return torch.as_tensor(observed_values, dtype=DTYPE)
 
     def _propose_bo(self, number, observed_units, observed_values, pending_units) -> Proposal:
+        observed_values = warp_values(observed_values, self.settings.output_warping)
         model = self.fit(observed_units, observed_values, number)
         scale = self._scale
         train_x = torch.as_tensor(np.asarray(observed_units), dtype=DTYPE) * scale
@@ -465,10 +480,11 @@ class BayesianSampler(_DesignSampler):
     """porofilm's GP sampler (acquisitions ``lognei``, ``logei``, ``ei``, ``ucb``) as an Optuna sampler.
 
     An integer parameter sits on the grid u = (k - low) / (high - low) of the unit cube and its
-    values are enumerated exactly when the acquisition is maximized. When noisy, f* is the
-    best posterior mean at the evaluated designs, else the best observed value; the three
-    best designs' neighbourhoods are searched as well. Arguments: see the base class
-    (space, settings, seed, concurrency).
+    values are enumerated exactly when the acquisition is maximized. The GP fits the observed
+    values through ``settings.output_warping`` (:mod:`porofilm.optimize.warping`). When noisy,
+    f* is the best posterior mean at the evaluated designs, else the best observed value (both
+    warped); the three best designs' neighbourhoods are searched as well. Arguments: see the
+    base class (space, settings, seed, concurrency).
     """
 
 

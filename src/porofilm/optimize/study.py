@@ -209,6 +209,7 @@ def optimize(
     noisy: bool = True,
     xi: float = 1e-4,
     kappa: float = 2.0,
+    output_warping: str | None = None,
     timeout_s: float | None = None,
     executor=None,
     study_attrs: Mapping[str, object] | None = None,
@@ -231,6 +232,9 @@ def optimize(
         ``noisy``, else logei; with several objectives qlognehvi, the only one there.
     direction: "maximize" (the paper's N_bio) or "minimize".
     noisy: the objective is stochastic; the reported best is the best posterior mean.
+    output_warping: the warping of the values the GP fits (:data:`porofilm.optimize.warping.WARPINGS`;
+        None: the default of :class:`~porofilm.optimize.sampler.SamplerSettings`), recorded
+        with the study; one objective only.
     timeout_s: an evaluation running longer becomes a FAIL trial.
     study_attrs: extra study user attrs ("family", "steps", "objective_kind", ...).
     torch_threads: torch threads while proposing (restored after); None leaves torch alone.
@@ -261,13 +265,16 @@ def optimize(
         raise InputError("constraint", str(outcome_constraints[0]),
                          "bounds a quantity known only after evaluating, which needs several objectives")
     goals = dataclasses.replace(goals, constraints=outcome_constraints)
+    if output_warping is not None and goals.several:
+        raise InputError("output_warping", output_warping, "applies to a study of one objective")
     if known:
         feasible = _KnownConstraints(feasible, objective.known_quantities, known)
     if goals.several:
         settings = ParetoSettings(n_init=n_init, noisy=noisy,
                                   reference_point=None if reference_point is None else tuple(reference_point))
     else:
-        settings = SamplerSettings(acquisition=acquisition, n_init=n_init, xi=xi, kappa=kappa, noisy=noisy)
+        warping = {} if output_warping is None else {"output_warping": output_warping}
+        settings = SamplerSettings(acquisition=acquisition, n_init=n_init, xi=xi, kappa=kappa, noisy=noisy, **warping)
     if executor is None:
         executor = InlineExecutor() if workers == 1 and timeout_s is None else ProcessExecutor(workers)
     if goals.several:
@@ -288,7 +295,8 @@ def optimize(
                 sampler=sampler,
             )
         _check_and_set_attrs(study, space, acquisition, seed, goals, tuple(constraints), study_attrs,
-                             settings.reference_point if goals.several else None)
+                             settings.reference_point if goals.several else None,
+                             None if goals.several else settings.output_warping)
         with using_torch_threads(torch_threads):
             _run(study, objective, space, sampler, executor, budget, seed, goals, timeout_s, on_progress)
             return _result(study, sampler, goals)
@@ -338,10 +346,10 @@ class _KnownConstraints:
 
 
 def _check_and_set_attrs(study, space, acquisition, seed, goals: _Goals, constraints, study_attrs,
-                         reference_point=None) -> None:
+                         reference_point=None, output_warping=None) -> None:
     """Refuse a study whose recorded settings differ from these, then record the missing ones
     (with several objectives also the reference point, "X,Y,..." or "inferred" when none is given,
-    which the report's hypervolume uses)."""
+    which the report's hypervolume uses; with one, the output warping)."""
     directions = tuple(d.name.lower() for d in study.directions)
     if directions != goals.directions:
         if not goals.several and len(directions) == 1:
@@ -359,6 +367,8 @@ def _check_and_set_attrs(study, space, acquisition, seed, goals: _Goals, constra
         checked += ["objectives", "constraints", "reference_point"]
     else:
         wanted["direction"] = goals.directions[0]
+        wanted["output_warping"] = output_warping
+        checked.append("output_warping")
     existing = study.user_attrs
     for key in checked:
         if key in existing and existing[key] != wanted[key]:
