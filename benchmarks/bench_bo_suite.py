@@ -10,7 +10,7 @@ qLogExpectedImprovement of the best observed value, ``optimize_acqf`` with 10 re
 designs of each seed, then runs to ``--evals`` evaluations. ``--variant NAME=JSON`` adds a
 porofilm method with changed settings, e.g. the symmetric length-scale prior with a = 0.1,
 ``--variant 'a01={"dimension_scaled_prior": false, "lengthscale_penalty": 0.1}'`` (keys:
-SamplerSettings fields, or GP constants listed in ``VARIANT_KEYS``).
+SamplerSettings fields, or module constants of the GP and the warping listed in ``VARIANT_KEYS``).
 
 Each finished run is appended to the ``--record`` JSON-lines file (problem, method, seed,
 evals, n_init, the noise-free value of every evaluated design, whether each was observed as
@@ -43,6 +43,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bo_problems import HALVES, PROBLEMS, half_of  # noqa: E402
 
 from porofilm.optimize import gp as gp_module  # noqa: E402
+from porofilm.optimize import warping as warping_module  # noqa: E402
 from porofilm.optimize.sampler import BayesianSampler, SamplerSettings, make_sampler  # noqa: E402
 from porofilm.optimize.space import IntParam  # noqa: E402
 from porofilm.optimize.study import evaluation_seed  # noqa: E402
@@ -51,10 +52,13 @@ from porofilm.torch_threads import torch_threads  # noqa: E402
 DEFAULT = "porofilm"
 PEERS = ("optuna-gp", "bayes_opt", "botorch", "random")
 CHECKPOINTS = (10, 20, 40)
-VARIANT_KEYS = {"lengthscale_penalty": "_LENGTHSCALE_PENALTY", "noise_prior": "_NOISE_PRIOR",
-                "outputscale_prior": "_OUTPUTSCALE_PRIOR", "lengthscale_floor": "_LENGTHSCALE_FLOOR",
-                "dimension_scaled_prior": "_DIMENSION_SCALED_PRIOR"}
-"""Variant keys that set a module constant of porofilm.optimize.gp for the run."""
+VARIANT_KEYS = {"lengthscale_penalty": (gp_module, "_LENGTHSCALE_PENALTY"),
+                "noise_prior": (gp_module, "_NOISE_PRIOR"),
+                "outputscale_prior": (gp_module, "_OUTPUTSCALE_PRIOR"),
+                "lengthscale_floor": (gp_module, "_LENGTHSCALE_FLOOR"),
+                "dimension_scaled_prior": (gp_module, "_DIMENSION_SCALED_PRIOR"),
+                "power_exponent_bounds": (warping_module, "_EXPONENT_BOUNDS")}
+"""Variant keys that set a module constant of porofilm.optimize.gp or .warping for the run."""
 
 
 def sobol_designs(problem, seed: int, n_init: int) -> list[dict]:
@@ -64,15 +68,16 @@ def sobol_designs(problem, seed: int, n_init: int) -> list[dict]:
 
 
 @contextlib.contextmanager
-def _gp_constants(changes: dict):
-    saved = {name: getattr(gp_module, name) for name in changes}
+def _module_constants(changes: dict):
+    """Set ``{(module, name): value}`` for the block (lists as tuples), then restore them."""
+    saved = {key: getattr(*key) for key in changes}
     try:
-        for name, value in changes.items():
-            setattr(gp_module, name, tuple(value) if isinstance(value, list) else value)
+        for (module, name), value in changes.items():
+            setattr(module, name, tuple(value) if isinstance(value, list) else value)
         yield
     finally:
-        for name, value in saved.items():
-            setattr(gp_module, name, value)
+        for (module, name), value in saved.items():
+            setattr(module, name, value)
 
 
 def run_porofilm(problem, seed, n_init, evals, variant=None, feasible=None):
@@ -83,7 +88,7 @@ def run_porofilm(problem, seed, n_init, evals, variant=None, feasible=None):
     sampler = make_sampler(problem.space, settings, seed, feasible=feasible)
     space = problem.space
     units, values, designs, times = [], [], [], []
-    with _gp_constants(constants):
+    with _module_constants(constants):
         for k in range(evals):
             start = time.perf_counter()
             proposal = sampler.propose(k, np.array(units).reshape(-1, space.dim), np.array(values))
