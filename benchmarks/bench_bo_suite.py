@@ -281,7 +281,8 @@ def print_table(records: dict, problems, methods) -> None:
             if method not in table:
                 continue
             row = table[method]
-            cells = "".join(f"  {row['median'][c]:6.2f} [{row['q25'][c]:6.2f},{row['q75'][c]:6.2f}]" for c in CHECKPOINTS)
+            cells = "".join(f"  {row['median'][c]:6.2f} [{row['q25'][c]:6.2f},{row['q75'][c]:6.2f}]"
+                            if c in row["median"] else f"  {'-':>22}" for c in CHECKPOINTS)
             print(f"  {method:<14}{cells}  {row['s_per_suggestion']:6.3f} s  {row['seeds']:3d} seeds", flush=True)
 
 
