@@ -44,6 +44,12 @@ def test_power_makes_a_skewed_sample_more_symmetric():
     assert abs(skew(warp_values(values, "power"))) < abs(skew(values)) / 3
 
 
+def test_values_too_wide_to_standardize_are_ranked_or_left_as_they_are():
+    values = np.array([0.0, 0.0, 1e308, -1e308])
+    np.testing.assert_array_equal(warp_values(values, "power"), values)
+    np.testing.assert_array_equal(np.argsort(warp_values(values, "copula"), kind="stable"), [3, 0, 1, 2])
+
+
 def test_none_and_constant_values_are_left_as_they_are():
     values = np.array([3.0, -1.0, 2.0])
     np.testing.assert_array_equal(warp_values(values, "none"), values)

@@ -36,14 +36,21 @@ _EXPONENT_BOUNDS = (-2.0, 4.0)
 def warp_values(values: np.ndarray, warping: str) -> np.ndarray:
     """``values`` (n,) through ``warping`` (one of :data:`WARPINGS`), order preserved, shape (n,)."""
     values = np.asarray(values, dtype=float).reshape(-1)
-    spread = values.std()
-    if warping == "none" or values.size < 3 or not spread > 0:
+    if warping not in WARPINGS:
+        raise ValueError(f"unknown warping {warping!r}")
+    if warping == "none" or values.size < 3 or values.min() == values.max():
         return values
     if warping == "copula":
         return ndtri((rankdata(values) - 0.5) / values.size)
+    with np.errstate(all="ignore"):
+        spread = values.std()
+    if not 0 < spread < np.inf:
+        return values  # too narrow or too wide to standardize
     z = (values - values.mean()) / spread
-    if warping == "power":
+    try:
         _, exponent = yeojohnson(z)
-        exponent = float(np.clip(exponent, *_EXPONENT_BOUNDS))
-        return yeojohnson(z, lmbda=exponent)
-    raise ValueError(f"unknown warping {warping!r}")
+    except (ValueError, FloatingPointError):
+        return values  # no maximum-likelihood exponent: leave the values as they are
+    with np.errstate(all="ignore"):
+        warped = yeojohnson(z, lmbda=float(np.clip(exponent, *_EXPONENT_BOUNDS)))
+    return warped if np.all(np.isfinite(warped)) else values
