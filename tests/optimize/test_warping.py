@@ -91,6 +91,12 @@ def test_a_study_records_its_warping_and_refuses_to_resume_with_another(tmp_path
 
 
 def test_the_seed_recipe_and_several_objectives_take_no_warping():
+    from porofilm.optimize import optimize
+    from porofilm.optimize.benchmark_problems import BenchmarkObjective
+
     with pytest.raises(InputError, match="seed recipe"):
         SamplerSettings(acquisition="paper-ei", output_warping="copula")
     assert SamplerSettings(acquisition="paper-ei").output_warping == "none"
+    with pytest.raises(InputError, match="output_warping.*one objective"):
+        optimize(BenchmarkObjective("branin-currin"), objective_space("branin-currin"), 3,
+                 objectives={"branin": "minimize", "currin": "minimize"}, output_warping="power")

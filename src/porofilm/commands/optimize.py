@@ -189,7 +189,7 @@ def study_goals(family: str | None, benchmark: str | None, objectives: str | Non
 
 
 def _run_study(family, objective, acquisition, budget, workers, dask_scheduler, cluster, cluster_config, storage,
-               study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads, goals, output_warping=None):
+               study_name, steps, seed, out, n_init, timeout, quiet, scenario, threads, goals, output_warping):
     from porofilm.optimize.executors import DaskExecutor, ProcessExecutor
     from porofilm.optimize.space import family_space
     from porofilm.optimize.study import optimize

@@ -273,8 +273,8 @@ def optimize(
         settings = ParetoSettings(n_init=n_init, noisy=noisy,
                                   reference_point=None if reference_point is None else tuple(reference_point))
     else:
-        warping = {} if output_warping is None else {"output_warping": output_warping}
-        settings = SamplerSettings(acquisition=acquisition, n_init=n_init, xi=xi, kappa=kappa, noisy=noisy, **warping)
+        settings = SamplerSettings(acquisition=acquisition, n_init=n_init, xi=xi, kappa=kappa, noisy=noisy,
+                                   output_warping=output_warping)
     if executor is None:
         executor = InlineExecutor() if workers == 1 and timeout_s is None else ProcessExecutor(workers)
     if goals.several:
