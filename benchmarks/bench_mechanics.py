@@ -166,7 +166,7 @@ def thread_block_forces(
             t, positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
             list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, wall_stiffness, wall_damping,
             wall_tangential_stiffness, wall_friction, dt, update_history, history_reach, anchor_stiffness, drag,
-            wall_shear, forces, spill, block, block_high, block_base,
+            False, wall_shear, forces, spill, block, block_high, block_base,
         )
     if threads > 1:
         for i in numba.prange(block, count):

@@ -3,6 +3,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from porofilm.scenario import MechanicsParams
 from porofilm.sim.kernels import forces as fk
@@ -25,7 +27,8 @@ def _blocks(offsets, indices, n, forces, block_rows=None):
 def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_mass=(0.0, 0.0),
           species=(0, 0), v=((0, 0, 0), (0, 0, 0)), adhesion_cutoff=None, ke=1e8, built_at=None):
     """Forces on a pair ``distance`` (m) apart along x, its list built when it was ``built_at``
-    (m, default the same) apart."""
+    (m, default the same) apart: the same bits whether the pass tests the pair's reach first or
+    not."""
     built_at = distance if built_at is None else built_at
     positions = np.array([[10e-6, 10e-6, 10e-6], [10e-6 + built_at, 10e-6, 10e-6]])
     velocities = np.array(v, dtype=float)
@@ -40,19 +43,23 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     indices = np.array([1], dtype=np.uint32)
     box, periodic = np.array([50e-6] * 3), np.array([True, True, False])
     fk.drop_pairs_out_of_reach(offsets, indices, positions, radius, outer, spec, adhesion_cutoff, 2, box, periodic,
-                               abs(distance - built_at), np.zeros(2, dtype=np.int64))
+                               abs(distance - built_at), np.zeros(2, dtype=np.int64), np.zeros(2, dtype=np.int64))
     positions[1, 0] = 10e-6 + distance
-    forces = np.zeros((2, 3))
     p = MechanicsParams()
     binding = np.zeros(2)
     fk.binding_masses(spec, mass, shell, 2, binding)
-    # far from both walls and without drag: the pair alone
-    fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, 2,
-                       box, periodic, 3e-6, p.contact_stiffness_n_m,
-                       p.contact_damping_per_s, ke, p.wall_stiffness_n_m, p.wall_damping_per_s,
-                       p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf, p.anchor_stiffness, 0.0,
-                       np.zeros((2, 2, 3)), forces, *_blocks(offsets, indices, 2, forces))
-    return forces
+    results = []
+    for skip_idle in (False, True):
+        forces = np.zeros((2, 3))
+        # far from both walls and without drag: the pair alone
+        fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, 2,
+                           box, periodic, 3e-6, p.contact_stiffness_n_m,
+                           p.contact_damping_per_s, ke, p.wall_stiffness_n_m, p.wall_damping_per_s,
+                           p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf, p.anchor_stiffness,
+                           0.0, skip_idle, np.zeros((2, 2, 3)), forces, *_blocks(offsets, indices, 2, forces))
+        results.append(forces)
+    assert np.array_equal(results[0].view(np.uint64), results[1].view(np.uint64))
+    return results[0]
 
 
 def test_hookean_contact_with_damping_matches_formula():
@@ -93,6 +100,38 @@ def test_eps_adhesion_matches_formula_inside_range_only():
     assert np.all(_pair(d, r=r, R=R, m=(7.854e-17, 4e-17), eps_mass=(2e-17, 0.0), species=(0, 1)) == 0)
 
 
+def _skips_only_zero_forces(dx, dy, dz, r, R, adheres):
+    """Whether :func:`forces._may_act` lets through every pair whose force is not exactly 0."""
+    velocities = np.array([[3e-9, -1e-9, 2e-9], [-1e-9, 2e-9, 0.0]])
+    radius, outer = np.array(r), np.array(R)
+    mass, binding = np.array([7.9e-17, 5.1e-17]), np.array([2e-17, 3e-17])
+    force = fk._pair_force(dx, dy, dz, *velocities[0], radius[0], outer[0], mass[0], binding[0], 1, adheres,
+                           velocities, radius, outer, mass, binding, 1e-4, 1e-5, 1e8)
+    acts = fk._may_act(dx * dx + dy * dy + dz * dz, radius.sum(), outer.sum(), adheres)
+    return acts or not np.any(force)
+
+
+@given(st.floats(0.2e-6, 0.9e-6), st.floats(0.2e-6, 0.9e-6), st.floats(0.0, 0.3e-6), st.floats(0.0, 0.3e-6),
+       st.floats(0.0, 5e-6), st.floats(0.0, 2 * np.pi), st.floats(0.0, np.pi), st.booleans())
+@settings(max_examples=400, deadline=None)
+def test_pairs_skipped_by_the_reach_test_feel_no_force(ri, rj, shell_i, shell_j, d, azimuth, polar, adheres):
+    direction = (np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar), np.cos(polar))
+    assert _skips_only_zero_forces(*(d * c for c in direction), (ri, rj), (ri + shell_i, rj + shell_j), adheres)
+
+
+@pytest.mark.parametrize("adheres", [False, True])
+def test_the_reach_test_keeps_pairs_at_the_edges_of_both_laws(adheres):
+    r, R = (0.41e-6, 0.37e-6), (0.53e-6, 0.44e-6)
+    for edge in (sum(r), sum(R), 2 * sum(R)):  # contact ends, adhesion starts, adhesion ends
+        for d in (np.nextafter(edge, 0), edge, np.nextafter(edge, 1), edge * (1 - 1e-12), edge * (1 + 1e-12)):
+            for direction in ((1, 0, 0), (0.6, 0.8, 0), (1 / 3, 2 / 3, 2 / 3)):
+                assert _skips_only_zero_forces(*(d * c for c in direction), r, R, adheres)
+    assert fk._may_act(float("nan"), sum(r), sum(R), adheres)
+    assert not fk._may_act((2 * sum(R) * 1.01) ** 2, sum(r), sum(R), adheres)
+    assert fk._may_act((sum(R) * 1.5) ** 2, sum(r), sum(R), True)
+    assert not fk._may_act((sum(R) * 1.5) ** 2, sum(r), sum(R), False)
+
+
 def test_adhesion_pairs_are_those_of_the_last_list_build():
     """NUFEB's epsadh keeps the pairs of its last list build: a pair listed within the cutoff
     adheres after moving beyond it (up to 2 (R_i + R_j)), one that was beyond it does not after
@@ -124,8 +163,8 @@ def _body_forces(positions, velocities, radius, outer, mass, binding, p, shear, 
                        offsets, indices, n, np.array([50e-6] * 3),
                        np.array([True, True, False]), 3e-6, p.contact_stiffness_n_m, p.contact_damping_per_s,
                        p.adhesion_stiffness_per_s2, p.wall_stiffness_n_m, p.wall_damping_per_s, p.wall_tangential_stiffness_n_m,
-                       p.wall_friction, 10.0, update_history, np.inf, p.anchor_stiffness, p.drag_kg_s, shear, forces,
-                       *_blocks(offsets, indices, n, forces))
+                       p.wall_friction, 10.0, update_history, np.inf, p.anchor_stiffness, p.drag_kg_s, False, shear,
+                       forces, *_blocks(offsets, indices, n, forces))
 
 
 def test_wall_contact_and_anchoring():
@@ -256,15 +295,27 @@ def _random_packing(n, side, rng):
     binding = 30.0 * 4 / 3 * np.pi * (outer**3 - radius**3)
     species = (rng.random(n) < 0.4).astype(np.int8)
     adhesion_cutoff = np.array([[1.5e-6, 1.2e-6], [1.2e-6, 1.1e-6]])
-    pairs = fk.drop_pairs_out_of_reach(offsets, indices, positions, radius, outer, species, adhesion_cutoff, n, box,
-                                       periodic, 0.7e-6, np.zeros(n, dtype=np.int64))
+    pairs, acting = fk.drop_pairs_out_of_reach(offsets, indices, positions, radius, outer, species, adhesion_cutoff,
+                                               n, box, periodic, 0.7e-6, np.zeros(n, dtype=np.int64),
+                                               np.zeros(n, dtype=np.int64))
     indices = indices[:pairs]
+    # the build counts the listed pairs within contact, or adhering within their adhesion range
+    rows = np.repeat(np.arange(n), np.diff(offsets))
+    partners = (indices & fk.PARTNER).astype(np.int64)
+    delta = positions[rows] - positions[partners]
+    delta[:, :2] -= box[:2] * np.round(delta[:, :2] / box[:2])  # x and y periodic
+    d = np.linalg.norm(delta, axis=-1)
+    outer_sum = outer[rows] + outer[partners]
+    adhering = ((indices & fk.ADHERES) != 0) & (d > outer_sum) & (d < 2 * outer_sum)
+    assert 0 < acting == np.count_nonzero((d < radius[rows] + radius[partners]) | adhering) < pairs
     return (box, periodic, positions, radius, offsets, indices, cutoff, velocities, mass, outer, binding, species,
             adhesion_cutoff)
 
 
+@pytest.mark.parametrize("skip_idle", [False, True])
 @pytest.mark.parametrize("block_rows", [None, 7, 100])
-def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_block_cut(block_rows, rng=np.random.default_rng(9)):
+def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_block_cut(block_rows, skip_idle,
+                                                                      rng=np.random.default_rng(9)):
     n, side = 300, 8e-6
     (box, periodic, positions, radius, offsets, indices, cutoff, velocities, mass, outer, binding, species,
      adhesion_cutoff) = _random_packing(n, side, rng)
@@ -272,7 +323,7 @@ def test_pair_forces_equal_a_direct_sum_over_pairs_for_any_block_cut(block_rows,
     forces = np.full((n, 3), np.nan)  # overwritten, not accumulated
     fk.particle_forces(positions, velocities, radius, outer, mass, binding, offsets, indices, n, box,
                        periodic, cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s, p.adhesion_stiffness_per_s2,
-                       0.0, 0.0, 0.0, p.wall_friction, 10.0, True, np.inf, 0.0, 0.0,
+                       0.0, 0.0, 0.0, p.wall_friction, 10.0, True, np.inf, 0.0, 0.0, skip_idle,
                        np.zeros((n, 2, 3)), forces, *_blocks(offsets, indices, n, forces, block_rows))
     # every pair within reach, directly (SPEC section 5)
     delta = _pair_deltas(positions, box, periodic)
@@ -305,18 +356,20 @@ def test_the_block_partition_depends_on_the_count_only_and_every_pass_sums_the_s
     results = []
     before = numba.get_num_threads()
     try:
-        # the parallel pass on 1, 2 and every usable thread, then the one-thread pass
+        # the parallel pass on 1, 2 and every usable thread, then the one-thread pass, each
+        # computing every listed pair and only those that may act
         for kernel, threads in [*((fk.particle_forces, t) for t in sorted({1, 2, usable_threads()})),
                                 (fk.particle_forces.one_thread, 1)]:
             numba.set_num_threads(min(threads, usable_threads()))
-            forces = np.full((n, 3), np.nan)
-            kernel(positions, velocities, radius, outer, mass, binding, offsets, indices, n,
-                   box, periodic, cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s,
-                   p.adhesion_stiffness_per_s2, p.wall_stiffness_n_m, p.wall_damping_per_s,
-                   p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf,
-                   p.anchor_stiffness, p.drag_kg_s, np.zeros((n, 2, 3)), forces,
-                   *_blocks(offsets, indices, n, forces))
-            results.append(forces)
+            for skip_idle in (False, True):
+                forces = np.full((n, 3), np.nan)
+                kernel(positions, velocities, radius, outer, mass, binding, offsets, indices, n,
+                       box, periodic, cutoff, p.contact_stiffness_n_m, p.contact_damping_per_s,
+                       p.adhesion_stiffness_per_s2, p.wall_stiffness_n_m, p.wall_damping_per_s,
+                       p.wall_tangential_stiffness_n_m, p.wall_friction, 10.0, True, np.inf,
+                       p.anchor_stiffness, p.drag_kg_s, skip_idle, np.zeros((n, 2, 3)), forces,
+                       *_blocks(offsets, indices, n, forces))
+                results.append(forces)
     finally:
         numba.set_num_threads(before)
     assert np.isfinite(results[0]).all() and np.abs(results[0]).max() > 0

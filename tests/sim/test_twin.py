@@ -41,8 +41,8 @@ def test_the_list_pruning_and_the_re_sort_of_a_twin_equal_the_parallel_kernels(r
     results = []
     for kernel in (fk.drop_pairs_out_of_reach, fk.drop_pairs_out_of_reach.one_thread):
         o, i = offsets.copy(), indices.copy()
-        pairs = kernel(o, i, positions, radius, outer, species, cutoff, n, box, periodic, 0.5e-6,
-                       np.zeros(n, dtype=np.int64))
+        pairs, _ = kernel(o, i, positions, radius, outer, species, cutoff, n, box, periodic, 0.5e-6,
+                          np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
         results.append((o, i[:pairs]))
     assert 0 < len(results[0][1]) < len(indices)
     assert np.array_equal(results[0][0], results[1][0]) and np.array_equal(results[0][1], results[1][1])

@@ -23,7 +23,9 @@ class Mechanics:
 
     The list holds pairs within r_i + r_j + reach, reach = interaction reach + Verlet skin, less
     those farther than a Verlet skin beyond where their contact and adhesion end
-    (``forces.drop_pairs_out_of_reach``: in a colony about half the pairs); it is rebuilt (and
+    (``forces.drop_pairs_out_of_reach``: in a colony about half the pairs); where few of those act
+    at the build, the force pass tests each pair before computing it (``skip_idle_pairs``,
+    ``forces.SKIP_IDLE_BELOW``; the same forces either way). It is rebuilt (and
     the particles re-sorted by cell) when asked, and whenever some particle moved more than half
     the Verlet skin since the last build. Rebuilds depend on positions only, so a resumed run
     rebuilds exactly where the uninterrupted one did. The binding EPS masses of the adhesion law
@@ -64,6 +66,8 @@ class Mechanics:
         self.binding = np.zeros(0)
         self.cells_bind_with_mass = False
         self._kept = np.zeros(0, dtype=np.int64)
+        self._acting = np.zeros(0, dtype=np.int64)
+        self.skip_idle_pairs = False
         self.list_builder = neighbors.NeighbourListBuilder()
         self._kernel_threads = 1
 
@@ -119,11 +123,13 @@ class Mechanics:
         )
         if self._kept.shape[0] < n:
             self._kept = np.zeros(state.capacity, dtype=np.int64)
-        pairs = kernel_for(force_kernels.drop_pairs_out_of_reach, self._kernel_threads)(
+            self._acting = np.zeros(state.capacity, dtype=np.int64)
+        pairs, acting = kernel_for(force_kernels.drop_pairs_out_of_reach, self._kernel_threads)(
             offsets, indices, positions, state.radius, state.outer_radius, state.species, self.adhesion_cutoff, n,
-            self.box, self.periodic, self.scenario.mechanics.verlet_skin_m, self._kept,
+            self.box, self.periodic, self.scenario.mechanics.verlet_skin_m, self._kept, self._acting,
         )
         self.offsets, self.indices = offsets, indices[:pairs]
+        self.skip_idle_pairs = acting < force_kernels.SKIP_IDLE_BELOW * pairs
         if self.binding.shape[0] < n:
             self.binding = np.zeros(state.capacity)
         binding_masses = kernel_for(force_kernels.binding_masses, self._kernel_threads)
@@ -193,7 +199,8 @@ class Mechanics:
             params.wall_stiffness_n_m, params.wall_damping_per_s,
             params.wall_tangential_stiffness_n_m, params.wall_friction, self.scenario.integration.dt_s,
             update_history, self._travel_since_forces, params.anchor_stiffness, params.drag_kg_s,
-            state.wall_shear, state.forces, self.force_spill, self.block_rows, self.block_high, self.block_base,
+            self.skip_idle_pairs, state.wall_shear, state.forces, self.force_spill, self.block_rows, self.block_high,
+            self.block_base,
         )
         self._travel_since_forces = 0.0
         if self.scaffold_kernel is not None:

@@ -138,6 +138,35 @@ def _add_wall_forces(
     return fx, fy, fz
 
 
+_SURELY = 1e-9
+"""Relative margin on squared distances that no rounding of :func:`_may_act`'s tests exceeds."""
+
+SKIP_IDLE_BELOW = 0.2
+"""Share of a build's listed pairs acting (:func:`_may_act`, counted by
+:func:`drop_pairs_out_of_reach`) below which the force pass tests each pair before computing its
+force. The list keeps every pair that may come within reach before the next build, a Verlet skin
+(0.5 um) ahead, so in a loose colony most listed pairs act on no step: 11-13 % act in the
+unconfined paper-box colony, and the test saves their square root, division, partner loads and
+scatter (force pass 1.26-1.33x, docs/performance.md). Where the colony is compressed (30-40 %
+in contact late in a membrane run) the branch mispredicts more than it saves (0.85-0.90x); the
+measured crossover lies between 21 % (1.04x) and 25.5 % (0.97x)."""
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def _may_act(dsq, radius_sum, outer_sum, adheres):
+    """Whether a pair at squared distance ``dsq`` (m^2) may feel contact (d < r_i + r_j,
+    ``radius_sum``) or, if it ``adheres``, adhesion (R_i + R_j < d < 2 (R_i + R_j), ``outer_sum``
+    R_i + R_j): false only where :func:`_pair_force` is surely 0 (outside both ranges by more
+    than the relative margin :data:`_SURELY` on d^2). A NaN distance may act, so that it reaches
+    the forces. Evaluated without a branch.
+
+    A pair it rejects would add exactly 0 (:func:`_pair_force`), so skipping it changes no bit."""
+    shell = outer_sum * outer_sum
+    touching = not (dsq > radius_sum * radius_sum * (1.0 + _SURELY))
+    in_band = not (dsq < shell * (1.0 - _SURELY)) and not (dsq > 4.0 * shell * (1.0 + _SURELY))
+    return touching | (adheres & in_band)
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _pair_force(
     dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, adheres, velocities, radius, outer_radius, mass, binding,
@@ -172,36 +201,42 @@ def _pair_force(
 def _row_forces(
     fx, fy, fz, i, offsets, indices, xi, yi, zi, vxi, vyi, vzi, ri, outer_i, mi, ei, positions, velocities, radius,
     outer_radius, mass, binding, length_x, length_y, wrap_x, wrap_y, contact_stiffness, contact_damping,
-    adhesion_stiffness, buffer,
+    adhesion_stiffness, skip_idle, buffer,
 ):
     """(fx, fy, fz) N plus, in row order, the pair forces on i over its row of the list, adding
-    -F to ``buffer[j]``; the minimum image only on the axes flagged ``wrap_x`` / ``wrap_y``."""
+    -F to ``buffer[j]``; the minimum image only on the axes flagged ``wrap_x`` / ``wrap_y``; with
+    ``skip_idle``, only for the pairs that :func:`_may_act` (the same bits either way)."""
     # unsigned q and j: no negative-index wraparound code in the hottest loop (1.2x)
     for q in range(np.uint64(offsets[i]), np.uint64(offsets[i + 1])):
         listed = indices[q]
         j = listed & PARTNER
-        gx, gy, gz = _pair_force(
-            minimum_image(xi - positions[j, 0], length_x, wrap_x),
-            minimum_image(yi - positions[j, 1], length_y, wrap_y),
-            zi - positions[j, 2], vxi, vyi, vzi, ri, outer_i, mi, ei, j, (listed & ADHERES) != 0, velocities, radius,
-            outer_radius, mass, binding, contact_stiffness, contact_damping, adhesion_stiffness,
-        )
-        fx += gx
-        fy += gy
-        fz += gz
-        buffer[j, 0] -= gx
-        buffer[j, 1] -= gy
-        buffer[j, 2] -= gz
+        dx = minimum_image(xi - positions[j, 0], length_x, wrap_x)
+        dy = minimum_image(yi - positions[j, 1], length_y, wrap_y)
+        dz = zi - positions[j, 2]
+        adheres = (listed & ADHERES) != 0
+        dsq = dx * dx + dy * dy + dz * dz
+        if not skip_idle or _may_act(dsq, ri + radius[j], outer_i + outer_radius[j], adheres):
+            gx, gy, gz = _pair_force(
+                dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, adheres, velocities, radius, outer_radius, mass,
+                binding, contact_stiffness, contact_damping, adhesion_stiffness,
+            )
+            fx += gx
+            fy += gy
+            fz += gz
+            buffer[j, 0] -= gx
+            buffer[j, 1] -= gy
+            buffer[j, 2] -= gz
     return fx, fy, fz
 
 
 @parallel_kernel(error_model="numpy")
 def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, species, adhesion_cutoff, count, box,
-                            periodic, travel, kept):
+                            periodic, travel, kept, acting):
     """Mark the adhesion pairs of the half list ``offsets`` (count+1,) / ``indices`` and remove
     the pairs that :func:`_pair_force` leaves at zero until their distance has shrunk by more
-    than ``travel`` (m). Rows keep their order; ``kept`` (count,) int64 is scratch. Returns the
-    number of pairs left, in indices[:returned].
+    than ``travel`` (m). Rows keep their order; ``kept`` and ``acting`` (count,) int64 are
+    scratch. Returns (pairs left, in indices[:pairs], pairs among them that :func:`_may_act`
+    now).
 
     A pair adheres until the next build when its centres are closer than
     ``adhesion_cutoff[species_i, species_j]`` (2, 2) m now, at the build: NUFEB's fix epsadh
@@ -216,6 +251,7 @@ def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, s
     for i in prange(count):
         first = offsets[i]
         written = first
+        acting_here = 0
         xi = positions[i, 0]
         yi = positions[i, 1]
         zi = positions[i, 2]
@@ -232,16 +268,20 @@ def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, s
             reach = (end + travel) * (1.0 + 1e-9)
             indices[written] = j | ADHERES if adheres else j
             written += dsq < reach * reach
+            acting_here += _may_act(dsq, radius_sum, outer_radius[i] + outer_radius[j], adheres)
         kept[i] = written - first
+        acting[i] = acting_here
     total = 0
+    acting_total = 0
     for i in range(count):
+        acting_total += acting[i]
         first = offsets[i]
         offsets[i] = total
         for q in range(kept[i]):
             indices[total + q] = indices[first + q]
         total += kept[i]
     offsets[count] = total
-    return total
+    return total, acting_total
 
 
 MIN_BLOCK_ROWS = 2048
@@ -302,7 +342,7 @@ def _block_forces(
     b, positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
     list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness,
     wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
-    anchor_stiffness, drag, wall_shear, forces, spill, block_rows, block_high, block_base,
+    anchor_stiffness, drag, skip_idle, wall_shear, forces, spill, block_rows, block_high, block_base,
 ):
     """Block b of :func:`particle_forces`: its rows' forces, and -F on their partners, into
     ``forces`` (b = 0) or the block's stretch of ``spill``. One compiled function for both
@@ -335,7 +375,7 @@ def _block_forces(
             fx, fy, fz, i, offsets, indices, xi, yi, zi, velocities[i, 0], velocities[i, 1], velocities[i, 2],
             radius[i], outer_radius[i], mass[i], binding[i], positions, velocities, radius, outer_radius, mass,
             binding, length_x, length_y, wrap_x, wrap_y, contact_stiffness, contact_damping, adhesion_stiffness,
-            buffer,
+            skip_idle, buffer,
         )
         buffer[i, 0] += fx
         buffer[i, 1] += fy
@@ -372,7 +412,7 @@ def particle_forces(
     positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
     list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness,
     wall_stiffness, wall_damping, wall_tangential_stiffness, wall_friction, dt, update_history, history_reach,
-    anchor_stiffness, drag, wall_shear, forces, spill, block_rows, block_high, block_base,
+    anchor_stiffness, drag, skip_idle, wall_shear, forces, spill, block_rows, block_high, block_base,
 ):
     """All forces but the scaffold's, into ``forces`` (count, 3) N: pairs, walls, anchoring, drag.
 
@@ -386,10 +426,11 @@ def particle_forces(
     F_i = -(e_i + e_j) k_e (d - R_i - R_j) n_ij, with e the binding EPS mass ``binding``
     (count,) kg from :func:`binding_masses`.
     Units: k_n N/m, gamma_n 1/s, k_e 1/s^2.
-    Both laws are evaluated for every listed pair and the one that applies is selected without
-    a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at most one
-    does): listed pairs are a random mix of contact, adhesion and neither, and mispredicted
-    branches cost more than the arithmetic they would skip. A particle farther than
+    For a pair that is computed, both laws are evaluated and the one that applies is selected
+    without a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at
+    most one does). With ``skip_idle`` (:data:`SKIP_IDLE_BELOW`) a pair is computed only where
+    :func:`_may_act`; otherwise every listed pair is, the pairs out of reach adding exactly 0.
+    A particle farther than
     ``list_cutoff`` from both ends of a periodic axis skips the minimum image on it: any partner
     it interacts with is then closer than half the box on that axis.
     Per particle, drag F = -drag v (LAMMPS fix viscous, kg/s) and, near a wall,
@@ -412,7 +453,7 @@ def particle_forces(
             b, positions, velocities, radius, outer_radius, mass, binding, offsets, indices, count, box, periodic,
             list_cutoff, contact_stiffness, contact_damping, adhesion_stiffness, wall_stiffness, wall_damping,
             wall_tangential_stiffness, wall_friction, dt, update_history, history_reach, anchor_stiffness, drag,
-            wall_shear, forces, spill, block_rows, block_high, block_base,
+            skip_idle, wall_shear, forces, spill, block_rows, block_high, block_base,
         )
     if blocks > 1:
         for c in prange(1, blocks):
