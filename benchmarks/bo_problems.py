@@ -7,6 +7,8 @@ and mixed-integer, deterministic and noisy, split into two fixed halves:
 - ``TUNING``: the problems on which porofilm's defaults may be chosen;
 - ``REPORTING``: the problems on which they are reported, never used to choose anything.
 
+``SECOND_TUNING`` adds four fresh problems to the tuning side for a later round.
+
 The split was fixed in this file before any method was run on either half. Each half holds
 continuous and mixed-integer, deterministic and noisy problems, from 2 to 6 (tuning) or 8
 (reporting) dimensions. ``OWN`` are porofilm's four built-in test objectives (Branin,
@@ -104,6 +106,29 @@ _SHEKEL_C = np.array([[4, 1, 8, 6, 3, 2, 5, 8, 6, 7], [4, 1, 8, 6, 7, 9, 3, 1, 2
 def shekel(x):
     """Shekel with m = 10 on [0, 10]^4; minimum -10.5364 near x = 4."""
     return -np.sum(1.0 / (np.sum((x[..., None, :] - _SHEKEL_C) ** 2, -1) + _SHEKEL_BETA), -1)
+
+
+def dixon_price(x):
+    """Dixon-Price; minimum 0 at x_i = 2^(-(2^i - 2) / 2^i), i = 1..d."""
+    i = np.arange(2, x.shape[-1] + 1)
+    return (x[..., 0] - 1) ** 2 + np.sum(i * (2 * x[..., 1:] ** 2 - x[..., :-1]) ** 2, -1)
+
+
+def rastrigin(x):
+    """Rastrigin; minimum 0 at x = 0."""
+    return 10.0 * x.shape[-1] + np.sum(x**2 - 10.0 * np.cos(2 * np.pi * x), -1)
+
+
+def zakharov(x):
+    """Zakharov; minimum 0 at x = 0."""
+    weighted = np.sum(0.5 * np.arange(1, x.shape[-1] + 1) * x, -1)
+    return np.sum(x**2, -1) + weighted**2 + weighted**4
+
+
+def powell(x):
+    """Powell (d a multiple of 4); minimum 0 at x = 0."""
+    a, b, c, d = (x[..., k::4] for k in range(4))
+    return np.sum((a + 10 * b) ** 2 + 5 * (c - d) ** 2 + (b - 2 * c) ** 4 + 10 * (a - d) ** 4, -1)
 
 
 # -- problems ---------------------------------------------------------------------------------
@@ -264,10 +289,19 @@ class OwnProblem:
 
 
 OWN: tuple[OwnProblem, ...] = tuple(OwnProblem(name) for name in BENCHMARK_OBJECTIVES)
-HALVES: dict[str, tuple] = {"tuning": TUNING, "reporting": REPORTING, "own": OWN}
+SECOND_TUNING: tuple[Problem, ...] = (
+    Problem("dixon-price-4", dixon_price, _box(4, -10, 10), known_minimum=0.0),
+    Problem("rastrigin-mi-3", rastrigin, _box(3, -5.12, 5.12), int_count=11, known_minimum=0.0, separable=True),
+    Problem("zakharov-5-noisy", zakharov, _box(5, -5, 10), noise_std=1.0, known_minimum=0.0),
+    Problem("powell-mi-4-noisy", powell, _box(4, -4, 5), int_count=10, noise_std=0.5, known_minimum=0.0),
+)
+"""Four problems added to the tuning side after four rounds of tuning on ``TUNING``, fixed here
+before any method ran on them: fresh problems for a fifth round (docs/optimize.md), continuous,
+mixed-integer (grids holding the optimum), noisy and both, in 3 to 5 dimensions."""
+HALVES: dict[str, tuple] = {"tuning": TUNING, "second-tuning": SECOND_TUNING, "reporting": REPORTING, "own": OWN}
 PROBLEMS: dict[str, Problem | OwnProblem] = {p.name: p for half in HALVES.values() for p in half}
 
 
 def half_of(name: str) -> str:
-    """"tuning", "reporting" or "own"."""
+    """"tuning", "second-tuning", "reporting" or "own"."""
     return next(half for half, problems in HALVES.items() if any(p.name == name for p in problems))
