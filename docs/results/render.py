@@ -296,6 +296,36 @@ def bo_suite_table(half: str):
     return make
 
 
+def bo_head_to_head_table(half: str, variant: str):
+    """Per problem of a half run without the peers: median log10 regret [IQR] of porofilm's
+    default and of ``variant``, the variant's median minus the default's, and their means."""
+    def make() -> str:
+        summary = json.loads((HERE / "bo-suite" / "summary.json").read_text())
+        problems = [name for name, entry in summary.items() if entry["half"] == half]
+        if not problems:
+            raise FileNotFoundError(2, "no problem of this half", str(HERE / "bo-suite" / "summary.json"))
+        lines = ["| problem | method | @10 | @20 | @40 | s / suggestion | seeds |",
+                 "| --- | --- | --- | --- | --- | --- | --- |"]
+        differences = {c: [] for c in BO_CHECKPOINTS}
+        for name in problems:
+            methods = summary[name]["methods"]
+            for method in ("porofilm", variant):
+                row = methods[method]
+                cells = " | ".join(_iqr(row, c) for c in BO_CHECKPOINTS)
+                lines.append(f"| {name} | {method} | {cells} | {row['s_per_suggestion']:.2f} | {row['seeds']} |")
+            difference = {c: methods[variant]["median"][c] - methods["porofilm"]["median"][c] for c in BO_CHECKPOINTS}
+            cells = " | ".join(f"{difference[c]:+.2f}" for c in BO_CHECKPOINTS)
+            lines.append(f"| {name} | {variant} minus porofilm | {cells} | | |")
+            for c in BO_CHECKPOINTS:
+                differences[c].append(difference[c])
+        lines.append("")
+        lines.append(f"Over the {len(problems)} problems, {variant}'s median minus porofilm's at 10 / 20 / 40 "
+                     "evaluations: mean " + " / ".join(f"{statistics.mean(differences[c]):+.2f}" for c in BO_CHECKPOINTS)
+                     + ", largest " + " / ".join(f"{max(differences[c]):+.2f}" for c in BO_CHECKPOINTS) + " decades.")
+        return "\n".join(lines) + "\n"
+    return make
+
+
 def bo_real_table() -> str:
     summary = json.loads((HERE / "bo-real-objective" / "summary.json").read_text())
     lines = [f"Best design's seed mean N_bio {summary['best_mean']:.1f}, tolerance (one seed standard deviation) "
@@ -357,7 +387,9 @@ TABLES = {"nufeb-scaffold": nufeb_scaffold_table, "quick-mechanism": designs_tab
           "paper-scale-runs": designs_table("paper-scale"),
           "quick-reproduction": study_tables("quick"), "paper-reproduction": study_tables("paper-scale"),
           "bo-suite-reporting": bo_suite_table("reporting"), "bo-suite-tuning": bo_suite_table("tuning"),
-          "bo-suite-own": bo_suite_table("own"), "bo-real-objective": bo_real_table,
+          "bo-suite-own": bo_suite_table("own"),
+          "bo-suite-second-tuning": bo_head_to_head_table("second-tuning", "power-convex"),
+          "bo-real-objective": bo_real_table,
           "bo-large": bo_large_line, "pareto-quick": pareto_table("pareto-quick", "membrane-n_bio-solid_fraction-seed0"),
           "pareto-quick-printable": pareto_table("pareto-quick", "membrane-printable")}
 
