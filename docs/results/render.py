@@ -262,24 +262,36 @@ def _iqr(row, c) -> str:
     return f"{row['median'][c]:.2f} [{row['q25'][c]:.2f}, {row['q75'][c]:.2f}]"
 
 
+BO_TABLE_HEAD = ("| problem | method | @10 | @20 | @40 | s / suggestion | seeds |",
+                 "| --- | --- | --- | --- | --- | --- | --- |")
+
+
+def _suite_half(half: str) -> tuple[dict, list[str]]:
+    """The suite's summary and the names of its problems in ``half``."""
+    summary = json.loads((HERE / "bo-suite" / "summary.json").read_text())
+    problems = [name for name, entry in summary.items() if entry["half"] == half]
+    if not problems:
+        raise FileNotFoundError(2, "no problem of this half", str(HERE / "bo-suite" / "summary.json"))
+    return summary, problems
+
+
+def _method_row(problem: str, method: str, row: dict) -> str:
+    cells = " | ".join(_iqr(row, c) for c in BO_CHECKPOINTS)
+    return f"| {problem} | {method} | {cells} | {row['s_per_suggestion']:.2f} | {row['seeds']} |"
+
+
 def bo_suite_table(half: str):
     """Per problem of one half of the suite: median log10 regret [IQR] of each method, porofilm's rank."""
     def make() -> str:
-        summary = json.loads((HERE / "bo-suite" / "summary.json").read_text())
-        problems = [name for name, entry in summary.items() if entry["half"] == half]
-        if not problems:
-            raise FileNotFoundError(2, "no problem of this half", str(HERE / "bo-suite" / "summary.json"))
-        lines = ["| problem | method | @10 | @20 | @40 | s / suggestion | seeds |",
-                 "| --- | --- | --- | --- | --- | --- | --- |"]
+        summary, problems = _suite_half(half)
+        lines = list(BO_TABLE_HEAD)
         ranks = {c: [] for c in BO_CHECKPOINTS}
         gaps = {c: [] for c in BO_CHECKPOINTS}
         for name in problems:
             entry = summary[name]
             variants = sorted(set(entry["methods"]) - set(BO_METHODS))
             for method in [m for m in BO_METHODS if m in entry["methods"]] + variants:
-                row = entry["methods"][method]
-                cells = " | ".join(_iqr(row, c) for c in BO_CHECKPOINTS)
-                lines.append(f"| {name} | {method} | {cells} | {row['s_per_suggestion']:.2f} | {row['seeds']} |")
+                lines.append(_method_row(name, method, entry["methods"][method]))
             cells = " | ".join(f"{entry['rank'][c]} ({entry['gap'][c]:+.2f})" if c in entry["rank"] else "-"
                                for c in BO_CHECKPOINTS)
             lines.append(f"| {name} | porofilm's rank (its median minus the best peer's) | {cells} | | |")
@@ -300,19 +312,13 @@ def bo_head_to_head_table(half: str, variant: str):
     """Per problem of a half run without the peers: median log10 regret [IQR] of porofilm's
     default and of ``variant``, the variant's median minus the default's, and their means."""
     def make() -> str:
-        summary = json.loads((HERE / "bo-suite" / "summary.json").read_text())
-        problems = [name for name, entry in summary.items() if entry["half"] == half]
-        if not problems:
-            raise FileNotFoundError(2, "no problem of this half", str(HERE / "bo-suite" / "summary.json"))
-        lines = ["| problem | method | @10 | @20 | @40 | s / suggestion | seeds |",
-                 "| --- | --- | --- | --- | --- | --- | --- |"]
+        summary, problems = _suite_half(half)
+        lines = list(BO_TABLE_HEAD)
         differences = {c: [] for c in BO_CHECKPOINTS}
         for name in problems:
             methods = summary[name]["methods"]
             for method in ("porofilm", variant):
-                row = methods[method]
-                cells = " | ".join(_iqr(row, c) for c in BO_CHECKPOINTS)
-                lines.append(f"| {name} | {method} | {cells} | {row['s_per_suggestion']:.2f} | {row['seeds']} |")
+                lines.append(_method_row(name, method, methods[method]))
             difference = {c: methods[variant]["median"][c] - methods["porofilm"]["median"][c] for c in BO_CHECKPOINTS}
             cells = " | ".join(f"{difference[c]:+.2f}" for c in BO_CHECKPOINTS)
             lines.append(f"| {name} | {variant} minus porofilm | {cells} | | |")
