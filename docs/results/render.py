@@ -325,9 +325,10 @@ def bo_head_to_head_table(half: str, variant: str):
             for c in BO_CHECKPOINTS:
                 differences[c].append(difference[c])
         lines.append("")
+        means = " / ".join(f"{statistics.mean(differences[c]):+.2f}" for c in BO_CHECKPOINTS)
+        largest = " / ".join(f"{max(differences[c]):+.2f}" for c in BO_CHECKPOINTS)
         lines.append(f"Over the {len(problems)} problems, {variant}'s median minus porofilm's at 10 / 20 / 40 "
-                     "evaluations: mean " + " / ".join(f"{statistics.mean(differences[c]):+.2f}" for c in BO_CHECKPOINTS)
-                     + ", largest " + " / ".join(f"{max(differences[c]):+.2f}" for c in BO_CHECKPOINTS) + " decades.")
+                     f"evaluations: mean {means}, largest {largest} decades.")
         return "\n".join(lines) + "\n"
     return make
 
