@@ -43,7 +43,7 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     indices = np.array([1], dtype=np.uint32)
     box, periodic = np.array([50e-6] * 3), np.array([True, True, False])
     fk.drop_pairs_out_of_reach(offsets, indices, positions, radius, outer, spec, adhesion_cutoff, 2, box, periodic,
-                               abs(distance - built_at), np.zeros(2, dtype=np.int64), np.zeros(2, dtype=np.int64))
+                               abs(distance - built_at), np.zeros(2, dtype=np.int64))
     positions[1, 0] = 10e-6 + distance
     p = MechanicsParams()
     binding = np.zeros(2)
@@ -296,8 +296,7 @@ def _random_packing(n, side, rng):
     species = (rng.random(n) < 0.4).astype(np.int8)
     adhesion_cutoff = np.array([[1.5e-6, 1.2e-6], [1.2e-6, 1.1e-6]])
     pairs, acting = fk.drop_pairs_out_of_reach(offsets, indices, positions, radius, outer, species, adhesion_cutoff,
-                                               n, box, periodic, 0.7e-6, np.zeros(n, dtype=np.int64),
-                                               np.zeros(n, dtype=np.int64))
+                                               n, box, periodic, 0.7e-6, np.zeros(n, dtype=np.int64))
     indices = indices[:pairs]
     # the build counts the listed pairs within contact, or adhering within their adhesion range
     rows = np.repeat(np.arange(n), np.diff(offsets))

@@ -41,10 +41,10 @@ def test_the_list_pruning_and_the_re_sort_of_a_twin_equal_the_parallel_kernels(r
     results = []
     for kernel in (fk.drop_pairs_out_of_reach, fk.drop_pairs_out_of_reach.one_thread):
         o, i = offsets.copy(), indices.copy()
-        pairs, _ = kernel(o, i, positions, radius, outer, species, cutoff, n, box, periodic, 0.5e-6,
-                          np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
-        results.append((o, i[:pairs]))
-    assert 0 < len(results[0][1]) < len(indices)
+        pairs, acting = kernel(o, i, positions, radius, outer, species, cutoff, n, box, periodic, 0.5e-6,
+                               np.zeros(n, dtype=np.int64))
+        results.append((o, i[:pairs], acting))
+    assert 0 < len(results[0][1]) < len(indices) and 0 < results[0][2] == results[1][2]
     assert np.array_equal(results[0][0], results[1][0]) and np.array_equal(results[0][1], results[1][1])
 
     permutation = rng.permutation(n)

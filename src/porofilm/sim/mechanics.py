@@ -66,7 +66,6 @@ class Mechanics:
         self.binding = np.zeros(0)
         self.cells_bind_with_mass = False
         self._kept = np.zeros(0, dtype=np.int64)
-        self._acting = np.zeros(0, dtype=np.int64)
         self.skip_idle_pairs = False
         self.list_builder = neighbors.NeighbourListBuilder()
         self._kernel_threads = 1
@@ -123,10 +122,9 @@ class Mechanics:
         )
         if self._kept.shape[0] < n:
             self._kept = np.zeros(state.capacity, dtype=np.int64)
-            self._acting = np.zeros(state.capacity, dtype=np.int64)
         pairs, acting = kernel_for(force_kernels.drop_pairs_out_of_reach, self._kernel_threads)(
             offsets, indices, positions, state.radius, state.outer_radius, state.species, self.adhesion_cutoff, n,
-            self.box, self.periodic, self.scenario.mechanics.verlet_skin_m, self._kept, self._acting,
+            self.box, self.periodic, self.scenario.mechanics.verlet_skin_m, self._kept,
         )
         self.offsets, self.indices = offsets, indices[:pairs]
         self.skip_idle_pairs = acting < force_kernels.SKIP_IDLE_BELOW * pairs

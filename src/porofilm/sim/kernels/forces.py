@@ -231,12 +231,11 @@ def _row_forces(
 
 @parallel_kernel(error_model="numpy")
 def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, species, adhesion_cutoff, count, box,
-                            periodic, travel, kept, acting):
+                            periodic, travel, kept):
     """Mark the adhesion pairs of the half list ``offsets`` (count+1,) / ``indices`` and remove
     the pairs that :func:`_pair_force` leaves at zero until their distance has shrunk by more
-    than ``travel`` (m). Rows keep their order; ``kept`` and ``acting`` (count,) int64 are
-    scratch. Returns (pairs left, in indices[:pairs], pairs among them that :func:`_may_act`
-    now).
+    than ``travel`` (m). Rows keep their order; ``kept`` (count,) int64 is scratch. Returns
+    (pairs left, in indices[:pairs], pairs among them that :func:`_may_act` now).
 
     A pair adheres until the next build when its centres are closer than
     ``adhesion_cutoff[species_i, species_j]`` (2, 2) m now, at the build: NUFEB's fix epsadh
@@ -248,10 +247,10 @@ def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, s
     is rebuilt (no particle moves half the skin in between), and radii change only where it is
     rebuilt, so the forces are those of the full list with its adhesion pairs marked.
     """
+    acting = 0
     for i in prange(count):
         first = offsets[i]
         written = first
-        acting_here = 0
         xi = positions[i, 0]
         yi = positions[i, 1]
         zi = positions[i, 2]
@@ -268,20 +267,17 @@ def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, s
             reach = (end + travel) * (1.0 + 1e-9)
             indices[written] = j | ADHERES if adheres else j
             written += dsq < reach * reach
-            acting_here += _may_act(dsq, radius_sum, outer_radius[i] + outer_radius[j], adheres)
+            acting += np.int64(_may_act(dsq, radius_sum, outer_radius[i] + outer_radius[j], adheres))
         kept[i] = written - first
-        acting[i] = acting_here
     total = 0
-    acting_total = 0
     for i in range(count):
-        acting_total += acting[i]
         first = offsets[i]
         offsets[i] = total
         for q in range(kept[i]):
             indices[total + q] = indices[first + q]
         total += kept[i]
     offsets[count] = total
-    return total, acting_total
+    return total, acting
 
 
 MIN_BLOCK_ROWS = 2048
