@@ -105,9 +105,10 @@ def _skips_only_zero_forces(dx, dy, dz, r, R, adheres):
     velocities = np.array([[3e-9, -1e-9, 2e-9], [-1e-9, 2e-9, 0.0]])
     radius, outer = np.array(r), np.array(R)
     mass, binding = np.array([7.9e-17, 5.1e-17]), np.array([2e-17, 3e-17])
-    force = fk._pair_force(dx, dy, dz, *velocities[0], radius[0], outer[0], mass[0], binding[0], 1, adheres,
-                           velocities, radius, outer, mass, binding, 1e-4, 1e-5, 1e8)
-    acts = fk._may_act(dx * dx + dy * dy + dz * dz, radius.sum(), outer.sum(), adheres)
+    dsq = dx * dx + dy * dy + dz * dz
+    force = fk._pair_force(dx, dy, dz, dsq, radius[0] + radius[1], outer[0] + outer[1], *velocities[0], mass[0],
+                           binding[0], 1, adheres, velocities, mass, binding, 1e-4, 1e-5, 1e8)
+    acts = fk._may_act(dsq, radius[0] + radius[1], outer[0] + outer[1], adheres)
     return acts or not np.any(force)
 
 

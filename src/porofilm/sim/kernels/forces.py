@@ -169,19 +169,18 @@ def _may_act(dsq, radius_sum, outer_sum, adheres):
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _pair_force(
-    dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, adheres, velocities, radius, outer_radius, mass, binding,
+    dx, dy, dz, dsq, radsum, outer_sum, vxi, vyi, vzi, mi, ei, j, adheres, velocities, mass, binding,
     contact_stiffness, contact_damping, adhesion_stiffness,
 ):
-    """Force on i from j (N), for x_i - x_j = (dx, dy, dz) m; see :func:`particle_forces`.
+    """Force on i from j (N), for x_i - x_j = (dx, dy, dz) m at squared distance ``dsq`` (m^2),
+    with radius sum ``radsum`` r_i + r_j and outer sum ``outer_sum`` R_i + R_j (m); see
+    :func:`particle_forces`.
 
     Both laws are scaled by 1 / d and brought over the one denominator (m_i + m_j) d^2, so that
     a pair costs one square root and one division; they share the factor d (m_i + m_j), and the
     law is selected by comparing d itself (no squared thresholds). ``adheres``: the pair is one
     of the adhesion list's (:func:`drop_pairs_out_of_reach`).
     """
-    dsq = dx * dx + dy * dy + dz * dz
-    radsum = ri + radius[j]
-    outer_sum = outer_i + outer_radius[j]
     d = math.sqrt(dsq)
     # (v_i - v_j) . (x_i - x_j) = v_n d
     approach = (vxi - velocities[j, 0]) * dx + (vyi - velocities[j, 1]) * dy + (vzi - velocities[j, 2]) * dz
@@ -215,10 +214,12 @@ def _row_forces(
         dz = zi - positions[j, 2]
         adheres = (listed & ADHERES) != 0
         dsq = dx * dx + dy * dy + dz * dz
-        if not skip_idle or _may_act(dsq, ri + radius[j], outer_i + outer_radius[j], adheres):
+        radsum = ri + radius[j]
+        outer_sum = outer_i + outer_radius[j]
+        if not skip_idle or _may_act(dsq, radsum, outer_sum, adheres):
             gx, gy, gz = _pair_force(
-                dx, dy, dz, vxi, vyi, vzi, ri, outer_i, mi, ei, j, adheres, velocities, radius, outer_radius, mass,
-                binding, contact_stiffness, contact_damping, adhesion_stiffness,
+                dx, dy, dz, dsq, radsum, outer_sum, vxi, vyi, vzi, mi, ei, j, adheres, velocities, mass, binding,
+                contact_stiffness, contact_damping, adhesion_stiffness,
             )
             fx += gx
             fy += gy
