@@ -9,6 +9,7 @@ import pytest
 from porofilm.geometry import make_scaffold
 from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, MechanicsParams, RegionsSpec, Scenario, ScaffoldSpec
 from porofilm.sim.kernels.scaffold import (
+    close_candidate_gaps,
     lattice_candidates,
     lattice_columns,
     listed_lattice_scaffold_forces,
@@ -132,18 +133,66 @@ def test_sphere_lattice_law_is_the_pair_sum_over_the_solid_spheres():
         assert forces == pytest.approx(reference_forces, rel=1e-9, abs=1e-12 * np.abs(reference_forces).max())
 
 
+def candidate_lists(arguments, blocks, capacity):
+    """(starts (n+1,), points) of ``lattice_candidates`` over ``blocks`` blocks of ``capacity``
+    rows each, joined by ``close_candidate_gaps``."""
+    n = arguments[4]
+    counts, fills = np.zeros(n, dtype=np.int64), np.zeros(blocks, dtype=np.int64)
+    points = np.full((blocks * capacity, 4), np.nan)
+    lattice_candidates(*arguments, counts, points, capacity, fills)
+    assert fills.max() < capacity
+    starts = np.zeros(n + 1, dtype=np.int64)
+    assert close_candidate_gaps(points, capacity, fills, counts, n, starts) == starts[n] == fills.sum()
+    return starts, points
+
+
+def test_an_overflowing_block_reports_its_points_and_a_rebuild_finds_them_all():
+    """A block given too few rows counts every point it found (its last row taking the rest), so
+    that the caller can call again with more room; ``ScaffoldContact.rebuild`` does, from its
+    first guess of one point per particle, and lists what one roomy call lists."""
+    scenario = Scenario(
+        name="crowd", steps=1, box=BoxSpec(*BOX), grid=GridSpec((4, 4, 4)), nutrients=None,
+        regions=RegionsSpec((0.0, 6e-6), MATERIAL, (14e-6, 20e-6)), inoculum=InoculumSpec(count=1),
+        scaffold=SPHERES,
+    )
+    contact = ScaffoldContact(make_scaffold("membrane", 2, 0.2, box_m=BOX, material_z_m=MATERIAL), scenario)
+    rng = np.random.default_rng(5)
+    n = 600
+    state = ParticleState.empty(n)
+    # cells pressed against the membrane's lower face, each within reach of several spheres
+    state.add(np.column_stack([rng.uniform(0, BOX[0], n), rng.uniform(0, BOX[1], n),
+                               rng.uniform(MATERIAL[0] - 0.9e-6, MATERIAL[0] - 0.3e-6, n)]), 0.5e-6, 1e-16)
+    reference = state.live("positions").copy()
+    arguments = (reference, state.species, state.radius, state.outer_radius, n, contact.lattice,
+                 contact.lattice_columns, contact.lattice_slab, contact.box, contact.periodic, SPHERE_RADIUS,
+                 SPACING, contact.adhesion_cutoff, scenario.mechanics.verlet_skin_m)
+    starts, points = candidate_lists(arguments, blocks=2, capacity=64 * n)
+    total = starts[n]
+    # more than the first guess of one point a particle leaves room for (1.25 n + 64 rows)
+    assert total > 1.25 * n + 64
+    counts, fills = np.zeros(n, dtype=np.int64), np.zeros(2, dtype=np.int64)
+    lattice_candidates(*arguments, counts, np.zeros((n, 4)), n // 2, fills)
+    assert fills.sum() == total and fills.min() > n // 2 - 1
+    assert np.array_equal(np.cumsum(counts), starts[1:])
+    for threads in (1, 2):
+        contact.rebuild(state, reference, threads)
+        assert np.array_equal(contact.candidate_starts[:n + 1], starts)
+        assert np.array_equal(contact.candidate_points[:total], points[:total])
+
+
 def listed_forces(cells, reference, inner, outer, binding, lattice, box, cutoff, skin, mechanics):
     """The sphere-by-sphere law over the candidates listed from ``reference`` positions."""
     n = len(cells)
     species = np.zeros(n, dtype=np.int64)
     inner_radius, outer_radius = np.full(n, inner), np.full(n, outer)
     columns, slab, periodic = lattice_columns(lattice), np.array([0.0, box[2]]), np.array([True, True, False])
-    starts = np.zeros(n + 1, dtype=np.int64)
     arguments = (reference, species, inner_radius, outer_radius, n, lattice, columns, slab, np.array(box), periodic,
-                 SPHERE_RADIUS, SPACING, cutoff, skin, starts)
-    lattice_candidates(*arguments, np.zeros((0, 4)), False)
-    points = np.zeros((starts[n], 4))
-    lattice_candidates(*arguments, points, True)
+                 SPHERE_RADIUS, SPACING, cutoff, skin)
+    starts, points = candidate_lists(arguments, blocks=1, capacity=64 * n + 64)
+    # the lists do not depend on the blocks they were found in
+    for blocks in (2, 3):
+        other_starts, other_points = candidate_lists(arguments, blocks, capacity=64 * n + 64)
+        assert np.array_equal(other_starts, starts) and np.array_equal(other_points[:starts[n]], points[:starts[n]])
     results = []
     for kernel in (listed_lattice_scaffold_forces, listed_lattice_scaffold_forces.one_thread):
         forces = np.zeros((n, 3))

@@ -6,6 +6,7 @@ import numpy as np
 
 from porofilm.scenario import Scenario
 from porofilm.sim.kernels.scaffold import (
+    close_candidate_gaps,
     lattice_candidates,
     lattice_columns,
     listed_lattice_scaffold_forces,
@@ -58,6 +59,8 @@ class ScaffoldContact:
         self.signed_distance = np.zeros(0)
         self.candidate_starts = np.zeros(1, dtype=np.int64)
         self.candidate_points = np.zeros((0, 4))
+        self._candidate_counts = np.zeros(0, dtype=np.int64)
+        self._points_per_particle = 1.0
         self.reference = np.zeros((0, 3))
         self._kernel_threads = 1
 
@@ -72,15 +75,27 @@ class ScaffoldContact:
         n = state.count
         if self.candidate_starts.shape[0] < n + 1:
             self.candidate_starts = np.zeros(state.capacity + 1, dtype=np.int64)
-        arguments = (reference, state.species, state.radius, state.outer_radius, n, self.lattice, self.lattice_columns,
-                     self.lattice_slab, self.box, self.periodic, 0.5 * self.spheres.particle_diameter_m,
-                     self.spheres.particle_spacing_m, self.adhesion_cutoff, self.mechanics.verlet_skin_m,
-                     self.candidate_starts)
-        lattice_candidates(*arguments, self.candidate_points, False)
-        total = int(self.candidate_starts[n])
-        if self.candidate_points.shape[0] < total:
-            self.candidate_points = np.zeros((int(1.25 * total), 4))
-        lattice_candidates(*arguments, self.candidate_points, True)
+            self._candidate_counts = np.zeros(state.capacity, dtype=np.int64)
+        blocks = kernel_threads
+        fills = np.zeros(blocks, dtype=np.int64)
+        # a block's share of the points, with room for uneven blocks and one slack row
+        capacity = int(1.25 * self._points_per_particle * n / blocks) + 64
+        while True:
+            if self.candidate_points.shape[0] < blocks * capacity:
+                self.candidate_points = np.zeros((blocks * capacity, 4))
+            lattice_candidates(
+                reference, state.species, state.radius, state.outer_radius, n, self.lattice, self.lattice_columns,
+                self.lattice_slab, self.box, self.periodic, 0.5 * self.spheres.particle_diameter_m,
+                self.spheres.particle_spacing_m, self.adhesion_cutoff, self.mechanics.verlet_skin_m,
+                self._candidate_counts, self.candidate_points, capacity, fills,
+            )
+            widest_block = int(fills.max())
+            if widest_block < capacity:
+                break
+            capacity = int(1.25 * widest_block) + 64
+        total = close_candidate_gaps(self.candidate_points, capacity, fills, self._candidate_counts, n,
+                                     self.candidate_starts)
+        self._points_per_particle = total / max(n, 1)
         self.reference = reference
 
     def __call__(self, state: ParticleState, binding: np.ndarray) -> None:

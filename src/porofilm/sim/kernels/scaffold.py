@@ -203,33 +203,22 @@ def _lattice_point(a, n, spacing, length, periodic):
     return index, (index + 0.5) * spacing + length * ((a - index) // n)
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
-def lattice_candidates(
-    positions, species, radius, outer_radius, count, occupied, columns, slab, box, periodic, sphere_radius, spacing,
-    adhesion_cutoff, margin, starts, points, fill,
+@njit(cache=True, fastmath={"contract"})
+def _candidates_of_block(
+    t, blocks, positions, species, radius, outer_radius, count, occupied, columns, slab, box, periodic,
+    sphere_radius, spacing, adhesion_cutoff, margin, counts, points, capacity,
 ):
-    """The sphere-lattice points each particle may meet before the next list build, for
-    :func:`listed_lattice_scaffold_forces`, in the order x column, y column, z ascending.
-
-    The lattice: spheres of radius ``sphere_radius`` (m) at the points ((i + 1/2) h,
-    (j + 1/2) h, (k + 1/2) h), h = ``spacing`` (m), flagged in ``occupied`` (n_x, n_y, n_z) bool
-    (the points inside the solid); ``columns`` (n_x, n_y, 2) int64 each column's first and
-    one-past-last occupied z index (:func:`lattice_columns`), so that empty columns (a membrane's
-    holes) cost nothing; ``slab`` (2,) m the z range holding every occupied point's sphere; x and y
-    wrap where ``periodic``. A point closer than the particle's ``adhesion_cutoff[species]`` (m)
-    adheres to it until the next build, as a pair of NUFEB's epsadh list does
-    (``forces.drop_pairs_out_of_reach``); a point is kept when it adheres or lies within contact
-    reach r + r_s plus ``margin`` (m): with ``margin`` the Verlet skin, a point left out cannot
-    touch the particle before the next build, since radii change only where there is one and no
-    particle moves half the skin in between.
-    Called twice: with ``fill`` False it counts, writing ``starts`` (count + 1,) int64 as the
-    running sums; with ``fill`` True it writes each kept point's centre into ``points[:, :3]``
-    (total, 4) m, at the periodic image nearest the particle's position then, and into
-    ``points[:, 3]`` 1 where it adheres, else 0.
-    """
+    """Block t of :func:`lattice_candidates`: particles [t count / blocks, (t+1) count / blocks)
+    write their points in order from row t ``capacity`` of ``points`` on (rows past the block's
+    last all land on it); returns the number of points found, more than capacity - 1 if the
+    block overflowed. One compiled function for both entry points, so that they select the same
+    points."""
     n_x, n_y = occupied.shape[0], occupied.shape[1]
-    kept = starts[1:]
-    for i in prange(count):
+    first_slot = t * capacity
+    last_slot = first_slot + capacity - 1
+    written = first_slot
+    for i in range(t * count // blocks, (t + 1) * count // blocks):
+        own_first = written
         xi = positions[i, 0]
         yi = positions[i, 1]
         zi = positions[i, 2]
@@ -237,7 +226,6 @@ def lattice_candidates(
         cutoff = min(adhesion_cutoff[species[i]], adhesion_end(outer_radius[i] + sphere_radius) + margin)
         reach = max(radius[i] + sphere_radius + margin, cutoff)
         contact_sq = (radius[i] + sphere_radius + margin) ** 2
-        written = starts[i] if fill else 0
         if zi + reach > slab[0] and zi - reach < slab[1]:
             span = int(math.ceil(reach / spacing))
             cx = int(math.floor(xi / spacing))
@@ -266,18 +254,68 @@ def lattice_candidates(
                         adheres = dsq < cutoff * cutoff
                         if not occupied[ia, ib, c] or not (adheres or dsq < contact_sq):
                             continue
-                        if fill:
-                            points[written, 0] = px
-                            points[written, 1] = py
-                            points[written, 2] = (c + 0.5) * spacing
-                            points[written, 3] = 1.0 if adheres else 0.0
+                        row = min(written, last_slot)
+                        points[row, 0] = px
+                        points[row, 1] = py
+                        points[row, 2] = (c + 0.5) * spacing
+                        points[row, 3] = 1.0 if adheres else 0.0
                         written += 1
-        if not fill:
-            kept[i] = written
-    if not fill:
-        starts[0] = 0
-        for i in range(count):
-            starts[i + 1] += starts[i]
+        counts[i] = written - own_first
+    return written - first_slot
+
+
+@njit(cache=True, parallel=True)
+def lattice_candidates(
+    positions, species, radius, outer_radius, count, occupied, columns, slab, box, periodic, sphere_radius, spacing,
+    adhesion_cutoff, margin, counts, points, capacity, fills,
+):
+    """The sphere-lattice points each particle may meet before the next list build, for
+    :func:`listed_lattice_scaffold_forces`, in the order x column, y column, z ascending.
+
+    The lattice: spheres of radius ``sphere_radius`` (m) at the points ((i + 1/2) h,
+    (j + 1/2) h, (k + 1/2) h), h = ``spacing`` (m), flagged in ``occupied`` (n_x, n_y, n_z) bool
+    (the points inside the solid); ``columns`` (n_x, n_y, 2) int64 each column's first and
+    one-past-last occupied z index (:func:`lattice_columns`), so that empty columns (a membrane's
+    holes) cost nothing; ``slab`` (2,) m the z range holding every occupied point's sphere; x and y
+    wrap where ``periodic``. A point closer than the particle's ``adhesion_cutoff[species]`` (m)
+    adheres to it until the next build, as a pair of NUFEB's epsadh list does
+    (``forces.drop_pairs_out_of_reach``); a point is kept when it adheres or lies within contact
+    reach r + r_s plus ``margin`` (m): with ``margin`` the Verlet skin, a point left out cannot
+    touch the particle before the next build, since radii change only where there is one and no
+    particle moves half the skin in between.
+
+    One pass: the particles are cut into ``fills.shape[0]`` blocks, block t writing its
+    particles' points in order into rows [t capacity, (t+1) capacity) of ``points`` (at least
+    blocks x capacity, 4) and their numbers into ``counts`` (count,) int64; ``fills[t]`` gets the
+    block's total, more than capacity - 1 if it overflowed (then call again with more room).
+    Each point is its centre (``points[:, :3]``, m, at the periodic image nearest the particle's
+    position then) and 1 where it adheres, else 0 (``points[:, 3]``). :func:`close_candidate_gaps`
+    then joins the blocks: the lists do not depend on the number of blocks.
+    """
+    blocks = fills.shape[0]
+    for t in prange(blocks):
+        fills[t] = _candidates_of_block(
+            t, blocks, positions, species, radius, outer_radius, count, occupied, columns, slab, box, periodic,
+            sphere_radius, spacing, adhesion_cutoff, margin, counts, points, capacity,
+        )
+
+
+@njit(cache=True)
+def close_candidate_gaps(points, capacity, fills, counts, count, starts):
+    """Move block t of ``points`` (see :func:`lattice_candidates`) to follow block t - 1, and
+    write ``starts`` (count + 1,) int64, the running sums of ``counts[:count]``; returns the
+    total."""
+    end = fills[0]
+    for t in range(1, fills.shape[0]):
+        source = t * capacity
+        for k in range(fills[t]):
+            for axis in range(4):
+                points[end + k, axis] = points[source + k, axis]
+        end += fills[t]
+    starts[0] = 0
+    for i in range(count):
+        starts[i + 1] = starts[i] + counts[i]
+    return end
 
 
 LISTED_CHUNK = 512
