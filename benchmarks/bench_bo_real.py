@@ -41,7 +41,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from bench_bo_suite import PEERS, RUNNERS, chosen_value, read_records, record_of, run_porofilm, runs_by_method  # noqa: E402
+from bench_bo_suite import (  # noqa: E402
+    PEERS, RUNNERS, chosen_value, read_records, record_of, require_peer_packages, run_porofilm, runs_by_method,
+)
 
 from porofilm.optimize.space import DesignSpace, IntParam  # noqa: E402
 from porofilm.torch_threads import torch_threads  # noqa: E402
@@ -230,6 +232,7 @@ def main() -> None:
                 "blocked_designs": blocked, "designs": len(problem.designs)}, indent=1, sort_keys=True) + "\n")
         return
     runners = {m: RUNNERS[m] for m in args.methods if m in RUNNERS}
+    require_peer_packages(runners)
     if "porofilm" in args.methods:
         runners["porofilm"] = run_porofilm
     if "porofilm-feasible" in args.methods:

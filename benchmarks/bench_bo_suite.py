@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib.util
 import json
 import math
 import os
@@ -195,6 +196,18 @@ def run_botorch(problem, seed, n_init, evals):
 
 
 RUNNERS = {"random": run_random, "bayes_opt": run_bayes_opt, "optuna-gp": run_optuna_gp, "botorch": run_botorch}
+PEER_PACKAGES = {"bayes_opt": "bayes_opt"}
+"""Peers whose package comes with the ``bench`` extra only (``make bench`` installs it)."""
+
+
+def require_peer_packages(methods) -> None:
+    """Exit with status 2 and one line naming what to install when a method's package is
+    missing, before any run starts (rather than a traceback when its first run does)."""
+    missing = [m for m in methods if m in PEER_PACKAGES and importlib.util.find_spec(PEER_PACKAGES[m]) is None]
+    if missing:
+        print(f"error: --methods {' '.join(missing)} needs the 'bench' extra: run `make bench` or "
+              f"`pip install -e '.[bench]'`, or leave {', '.join(missing)} out of --methods", file=sys.stderr)
+        sys.exit(2)
 
 
 def record_of(problem, method, seed, n_init, evals, designs, values, times) -> dict:
@@ -309,6 +322,8 @@ def main() -> None:
         name, _, settings = spec.partition("=")
         runners[name] = lambda p, s, i, e, v=json.loads(settings): run_porofilm(p, s, i, e, v)
     records = read_records(args.record, args.evals, args.n_init)
+    if not args.table_only:
+        require_peer_packages(runners)
     if args.table_only:
         present = [p for p in problems if any(key[0] == p for key in records)]
         print_table(records, present, [*runners, *sorted({m for (_, m, _) in records} - set(runners))])
