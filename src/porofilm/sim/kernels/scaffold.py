@@ -211,8 +211,9 @@ def _candidates_of_block(
     """Block t of :func:`lattice_candidates`: particles [t count / blocks, (t+1) count / blocks)
     write their points in order from row t ``capacity`` of ``points`` on (rows past the block's
     last all land on it); returns the number of points found, more than capacity - 1 if the
-    block overflowed. One compiled function for both entry points, so that they select the same
-    points."""
+    block overflowed. Compiled apart and called from the parallel loop on every thread count:
+    the same body compiled into a one-thread twin contracts its multiply-adds differently
+    (docs/performance.md), which would make the lists depend on the thread count."""
     n_x, n_y = occupied.shape[0], occupied.shape[1]
     first_slot = t * capacity
     last_slot = first_slot + capacity - 1
