@@ -14,8 +14,8 @@ SamplerSettings fields, or module constants of the GP and the warping listed in 
 
 Each finished run is appended to the ``--record`` JSON-lines file (problem, method, seed,
 evals, n_init, the noise-free value of every evaluated design, whether each was observed as
-the best so far, seconds per suggestion); runs found there are skipped, so an interrupted
-benchmark resumes. Seeds run outermost. ``--table-only`` prints the table of the record:
+the best so far, seconds per suggestion, the versions of the packages involved); runs found
+there are skipped, so an interrupted benchmark resumes. Seeds run outermost. ``--table-only`` prints the table of the record:
 per problem, the median over seeds of log10 simple regret after 10, 20 and 40 evaluations
 with its interquartile range, the rank of porofilm's default among the peers at each count,
 and the mean seconds per suggestion.
@@ -210,14 +210,34 @@ def require_peer_packages(methods) -> None:
         sys.exit(2)
 
 
+RECORDED_PACKAGES = ("porofilm", "torch", "botorch", "gpytorch", "optuna", "bayesian-optimization", "greenlet")
+"""Packages whose versions each record carries (None: not installed; Optuna's GPSampler runs its
+restarts in lockstep only with greenlet)."""
+
+
+def package_versions() -> dict[str, str | None]:
+    """{package: installed version or None} of :data:`RECORDED_PACKAGES`."""
+    from importlib import metadata
+
+    versions = {}
+    for name in RECORDED_PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
 def record_of(problem, method, seed, n_init, evals, designs, values, times) -> dict:
-    """The JSON record of one run: noise-free value of every design and which were best so far."""
+    """The JSON record of one run: noise-free value of every design, which were best so far, the
+    seconds per suggestion and the versions of the packages that ran it."""
     best, incumbent = [], math.inf
     for value in values:
         best.append(bool(value < incumbent))
         incumbent = min(incumbent, value)
     return {"problem": problem.name, "method": method, "seed": seed, "evals": evals, "n_init": n_init,
-            "true": [problem.noise_free(d) for d in designs], "best_so_far": best, "times": times}
+            "true": [problem.noise_free(d) for d in designs], "best_so_far": best, "times": times,
+            "versions": package_versions()}
 
 
 def chosen_value(record: dict, upto: int) -> float:
