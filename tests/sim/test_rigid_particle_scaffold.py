@@ -8,8 +8,8 @@ import pytest
 
 from porofilm.geometry import make_scaffold
 from porofilm.scenario import BoxSpec, GridSpec, InoculumSpec, MechanicsParams, RegionsSpec, Scenario, ScaffoldSpec
+from porofilm.sim.kernels.neighbors import close_block_gaps
 from porofilm.sim.kernels.scaffold import (
-    close_candidate_gaps,
     lattice_candidates,
     lattice_columns,
     listed_lattice_scaffold_forces,
@@ -135,14 +135,14 @@ def test_sphere_lattice_law_is_the_pair_sum_over_the_solid_spheres():
 
 def candidate_lists(arguments, blocks, capacity):
     """(starts (n+1,), points) of ``lattice_candidates`` over ``blocks`` blocks of ``capacity``
-    rows each, joined by ``close_candidate_gaps``."""
+    rows each, joined by ``close_block_gaps``."""
     n = arguments[4]
     counts, fills = np.zeros(n, dtype=np.int64), np.zeros(blocks, dtype=np.int64)
     points = np.full((blocks * capacity, 4), np.nan)
     lattice_candidates(*arguments, counts, points, capacity, fills)
     assert fills.max() < capacity
-    starts = np.zeros(n + 1, dtype=np.int64)
-    assert close_candidate_gaps(points, capacity, fills, counts, n, starts) == starts[n] == fills.sum()
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    assert close_block_gaps(points.reshape(-1), capacity, fills, 4) == starts[n] == fills.sum()
     return starts, points
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from porofilm.scenario import Scenario
+from porofilm.sim.kernels.neighbors import close_block_gaps, fill_in_blocks
 from porofilm.sim.kernels.scaffold import (
-    close_candidate_gaps,
     lattice_candidates,
     lattice_columns,
     listed_lattice_scaffold_forces,
@@ -76,25 +76,23 @@ class ScaffoldContact:
         if self.candidate_starts.shape[0] < n + 1:
             self.candidate_starts = np.zeros(state.capacity + 1, dtype=np.int64)
             self._candidate_counts = np.zeros(state.capacity, dtype=np.int64)
-        blocks = kernel_threads
-        fills = np.zeros(blocks, dtype=np.int64)
-        # a block's share of the points, with room for uneven blocks and one slack row
-        capacity = int(1.25 * self._points_per_particle * n / blocks) + 64
-        while True:
-            if self.candidate_points.shape[0] < blocks * capacity:
-                self.candidate_points = np.zeros((blocks * capacity, 4))
+
+        def reserve(rows):
+            if self.candidate_points.shape[0] < rows:
+                self.candidate_points = np.zeros((rows, 4))
+
+        def fill(capacity, fills):
             lattice_candidates(
                 reference, state.species, state.radius, state.outer_radius, n, self.lattice, self.lattice_columns,
                 self.lattice_slab, self.box, self.periodic, 0.5 * self.spheres.particle_diameter_m,
                 self.spheres.particle_spacing_m, self.adhesion_cutoff, self.mechanics.verlet_skin_m,
                 self._candidate_counts, self.candidate_points, capacity, fills,
             )
-            widest_block = int(fills.max())
-            if widest_block < capacity:
-                break
-            capacity = int(1.25 * widest_block) + 64
-        total = close_candidate_gaps(self.candidate_points, capacity, fills, self._candidate_counts, n,
-                                     self.candidate_starts)
+
+        capacity, fills = fill_in_blocks(fill, reserve, kernel_threads, self._points_per_particle * n)
+        total = close_block_gaps(self.candidate_points.reshape(-1), capacity, fills, 4)
+        self.candidate_starts[0] = 0
+        np.cumsum(self._candidate_counts[:n], out=self.candidate_starts[1:n + 1])
         self._points_per_particle = total / max(n, 1)
         self.reference = reference
 

@@ -262,13 +262,14 @@ def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, s
             dz = zi - positions[j, 2]
             dsq = dx * dx + dy * dy + dz * dz
             radius_sum = radius[i] + radius[j]
+            outer_sum = outer_radius[i] + outer_radius[j]
             cutoff = adhesion_cutoff[species[i], species[j]]
             adheres = dsq < cutoff * cutoff
-            end = interaction_end(radius_sum, outer_radius[i] + outer_radius[j]) if adheres else radius_sum
+            end = interaction_end(radius_sum, outer_sum) if adheres else radius_sum
             reach = (end + travel) * (1.0 + 1e-9)
             indices[written] = j | ADHERES if adheres else j
             written += dsq < reach * reach
-            acting += np.int64(_may_act(dsq, radius_sum, outer_radius[i] + outer_radius[j], adheres))
+            acting += np.int64(_may_act(dsq, radius_sum, outer_sum, adheres))
         kept[i] = written - first
     total = 0
     for i in range(count):

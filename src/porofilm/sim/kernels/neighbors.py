@@ -212,15 +212,36 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
 
 
 @njit(cache=True)
-def _close_gaps(out, capacity, fills):
-    """Move block t of ``out`` (see :func:`_scan_pairs`) to follow block t - 1; returns the total."""
-    end = fills[0]
+def close_block_gaps(out, capacity, fills, width):
+    """Move block t of the flat ``out`` (its ``fills[t]`` rows of ``width`` items from row t
+    ``capacity`` on, as :func:`fill_in_blocks` leaves them) to follow block t - 1; returns the
+    rows in all."""
+    end = width * fills[0]
     for t in range(1, fills.shape[0]):
-        source = t * capacity
-        for k in range(fills[t]):
+        source = width * t * capacity
+        for k in range(width * fills[t]):
             out[end + k] = out[source + k]
-        end += fills[t]
-    return end
+        end += width * fills[t]
+    return end // width
+
+
+def fill_in_blocks(fill, reserve, blocks: int, expected_rows: float) -> tuple[int, np.ndarray]:
+    """Run a kernel whose ``blocks`` blocks each write their rows into a stretch of its own of
+    one buffer, with room enough: ``reserve(rows)`` makes the buffer hold at least that many
+    rows, ``fill(capacity, fills)`` runs the kernel with ``capacity`` rows per block, writing
+    ``fills[t]``, the rows block t found (more than capacity - 1 if it overflowed). The first
+    capacity leaves a quarter more than ``expected_rows`` over the blocks and a slack of 64; an
+    overflow is run again with a quarter more than its widest block. Returns (capacity, fills)
+    for :func:`close_block_gaps`."""
+    fills = np.zeros(blocks, dtype=np.int64)
+    capacity = int(1.25 * expected_rows / blocks) + 64
+    while True:
+        reserve(blocks * capacity)
+        fill(capacity, fills)
+        widest_block = int(fills.max())
+        if widest_block < capacity:
+            return capacity, fills
+        capacity = int(1.25 * widest_block) + 64
 
 
 class NeighbourListBuilder:
@@ -253,20 +274,16 @@ class NeighbourListBuilder:
             self._counts = np.zeros(2 * count, dtype=np.int64)
             self._offsets = np.zeros(2 * count + 1, dtype=np.int64)
         counts = self._counts[:count]
-        blocks = numba.get_num_threads()
-        fills = np.zeros(blocks, dtype=np.int64)
-        # a block's share of the pairs, with room for uneven blocks and one slack slot
-        capacity = int(1.25 * self._pairs_per_particle * count / blocks) + 64
-        while True:
-            if self._out.shape[0] < blocks * capacity:
-                self._out = np.empty(blocks * capacity, dtype=np.uint32)
+        def reserve(rows):
+            if self._out.shape[0] < rows:
+                self._out = np.empty(rows, dtype=np.uint32)
+
+        def fill(capacity, fills):
             for_kernel_threads(_scan_pairs)(positions, radius, starts, n_cells, box, periodic, reach, counts,
                                             self._out, capacity, fills)
-            widest_block = int(fills.max())
-            if widest_block < capacity:
-                break
-            capacity = int(1.25 * widest_block) + 64
-        total = _close_gaps(self._out, capacity, fills)
+
+        capacity, fills = fill_in_blocks(fill, reserve, numba.get_num_threads(), self._pairs_per_particle * count)
+        total = close_block_gaps(self._out, capacity, fills, 1)
         self._pairs_per_particle = max(total / max(count, 1), 1.0)
         offsets = self._offsets[: count + 1]
         offsets[0] = 0

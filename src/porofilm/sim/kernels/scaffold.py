@@ -290,7 +290,7 @@ def lattice_candidates(
     blocks x capacity, 4) and their numbers into ``counts`` (count,) int64; ``fills[t]`` gets the
     block's total, more than capacity - 1 if it overflowed (then call again with more room).
     Each point is its centre (``points[:, :3]``, m, at the periodic image nearest the particle's
-    position then) and 1 where it adheres, else 0 (``points[:, 3]``). :func:`close_candidate_gaps`
+    position then) and 1 where it adheres, else 0 (``points[:, 3]``). ``neighbors.close_block_gaps``
     then joins the blocks: the lists do not depend on the number of blocks.
     """
     blocks = fills.shape[0]
@@ -299,24 +299,6 @@ def lattice_candidates(
             t, blocks, positions, species, radius, outer_radius, count, occupied, columns, slab, box, periodic,
             sphere_radius, spacing, adhesion_cutoff, margin, counts, points, capacity,
         )
-
-
-@njit(cache=True)
-def close_candidate_gaps(points, capacity, fills, counts, count, starts):
-    """Move block t of ``points`` (see :func:`lattice_candidates`) to follow block t - 1, and
-    write ``starts`` (count + 1,) int64, the running sums of ``counts[:count]``; returns the
-    total."""
-    end = fills[0]
-    for t in range(1, fills.shape[0]):
-        source = t * capacity
-        for k in range(fills[t]):
-            for axis in range(4):
-                points[end + k, axis] = points[source + k, axis]
-        end += fills[t]
-    starts[0] = 0
-    for i in range(count):
-        starts[i + 1] = starts[i] + counts[i]
-    return end
 
 
 LISTED_CHUNK = 512
