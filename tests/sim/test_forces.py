@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from porofilm.scenario import MechanicsParams
 from porofilm.sim.kernels import forces as fk
 from porofilm.sim.kernels import neighbors
+from porofilm.sim.kernels import pair_ranges
 
 
 def _blocks(offsets, indices, n, forces, block_rows=None):
@@ -39,11 +40,11 @@ def _pair(distance, r=(0.5e-6, 0.5e-6), R=None, m=(7.854e-17, 7.854e-17), eps_ma
     spec = np.array(species, dtype=np.int8)
     if adhesion_cutoff is None:  # NUFEB's epsadh list for a 1 um inoculum: 1.5 / 1.0 / none
         adhesion_cutoff = np.array([[1.5e-6, 1.0e-6], [1.0e-6, 0.0]])
-    offsets = np.array([0, 1, 1])
-    indices = np.array([1], dtype=np.uint32)
     box, periodic = np.array([50e-6] * 3), np.array([True, True, False])
-    fk.drop_pairs_out_of_reach(offsets, indices, positions, radius, outer, spec, adhesion_cutoff, 2, box, periodic,
-                               abs(distance - built_at), np.zeros(2, dtype=np.int64))
+    pruning = neighbors.ListPruning(spec, outer, adhesion_cutoff, abs(distance - built_at))
+    sorted_positions, _, starts, n_cells, _ = _sorted_by_cell(positions, radius, box, 3e-6)
+    assert np.array_equal(sorted_positions, positions)
+    offsets, indices = neighbors.build_neighbour_list(positions, radius, starts, n_cells, box, periodic, 3e-6, pruning)
     positions[1, 0] = 10e-6 + distance
     p = MechanicsParams()
     binding = np.zeros(2)
@@ -101,14 +102,14 @@ def test_eps_adhesion_matches_formula_inside_range_only():
 
 
 def _skips_only_zero_forces(dx, dy, dz, r, R, adheres):
-    """Whether :func:`forces._may_act` lets through every pair whose force is not exactly 0."""
+    """Whether :func:`pair_ranges.may_act` lets through every pair whose force is not exactly 0."""
     velocities = np.array([[3e-9, -1e-9, 2e-9], [-1e-9, 2e-9, 0.0]])
     radius, outer = np.array(r), np.array(R)
     mass, binding = np.array([7.9e-17, 5.1e-17]), np.array([2e-17, 3e-17])
     dsq = dx * dx + dy * dy + dz * dz
     force = fk._pair_force(dx, dy, dz, dsq, radius[0] + radius[1], outer[0] + outer[1], *velocities[0], mass[0],
                            binding[0], 1, adheres, velocities, mass, binding, 1e-4, 1e-5, 1e8)
-    acts = fk._may_act(dsq, radius[0] + radius[1], outer[0] + outer[1], adheres)
+    acts = pair_ranges.may_act(dsq, radius[0] + radius[1], outer[0] + outer[1], adheres)
     return acts or not np.any(force)
 
 
@@ -127,10 +128,10 @@ def test_the_reach_test_keeps_pairs_at_the_edges_of_both_laws(adheres):
         for d in (np.nextafter(edge, 0), edge, np.nextafter(edge, 1), edge * (1 - 1e-12), edge * (1 + 1e-12)):
             for direction in ((1, 0, 0), (0.6, 0.8, 0), (1 / 3, 2 / 3, 2 / 3)):
                 assert _skips_only_zero_forces(*(d * c for c in direction), r, R, adheres)
-    assert fk._may_act(float("nan"), sum(r), sum(R), adheres)
-    assert not fk._may_act((2 * sum(R) * 1.01) ** 2, sum(r), sum(R), adheres)
-    assert fk._may_act((sum(R) * 1.5) ** 2, sum(r), sum(R), True)
-    assert not fk._may_act((sum(R) * 1.5) ** 2, sum(r), sum(R), False)
+    assert pair_ranges.may_act(float("nan"), sum(r), sum(R), adheres)
+    assert not pair_ranges.may_act((2 * sum(R) * 1.01) ** 2, sum(r), sum(R), adheres)
+    assert pair_ranges.may_act((sum(R) * 1.5) ** 2, sum(r), sum(R), True)
+    assert not pair_ranges.may_act((sum(R) * 1.5) ** 2, sum(r), sum(R), False)
 
 
 def test_adhesion_pairs_are_those_of_the_last_list_build():
@@ -204,16 +205,22 @@ def test_wall_tangential_spring_is_capped_by_coulomb_friction():
     assert forces[0, 0] == pytest.approx(-1.5 * normal, rel=1e-12)
 
 
-def _sorted_neighbour_list(positions, radius, box, periodic, reach, builder=None):
-    """Positions and radii sorted by cell, with their neighbour list (offsets, indices) from
-    ``builder`` (a one-off build without one) and its cell size (m)."""
+def _sorted_by_cell(positions, radius, box, reach):
+    """Positions and radii sorted by cell for lists within r_i + r_j + reach (m), with the cell
+    starts, the cells per axis and the cell size (m)."""
     n = positions.shape[0]
     cutoff = 2 * radius.max() + reach
     n_cells, sizes = neighbors.cell_grid(box, cutoff)
     keys = neighbors.cell_keys(positions, n, sizes, n_cells)
     order = np.argsort(keys, kind="stable")
-    positions, radius, keys = positions[order], radius[order], keys[order]
-    starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
+    starts = neighbors.cell_starts(keys[order], int(np.prod(n_cells)))
+    return positions[order], radius[order], starts, n_cells, cutoff
+
+
+def _sorted_neighbour_list(positions, radius, box, periodic, reach, builder=None):
+    """Positions and radii sorted by cell, with their neighbour list (offsets, indices) from
+    ``builder`` (a one-off build without one) and its cell size (m)."""
+    positions, radius, starts, n_cells, cutoff = _sorted_by_cell(positions, radius, box, reach)
     if builder is None:
         offsets, indices = neighbors.build_neighbour_list(positions, radius, starts, n_cells, box, periodic, reach)
     else:
@@ -282,34 +289,61 @@ def test_neighbour_list_builder_grows_and_reuses_its_buffers(rng=np.random.defau
     assert builder._out.shape[0] == buffer_size
 
 
+def test_a_row_whose_hits_overflow_before_its_pruning_is_scanned_again(rng=np.random.default_rng(8)):
+    """Each row is pruned right after its scan, so a block must hold one row's hits beside its
+    kept pairs: a row that overflows is found and its block scanned again with more room."""
+    box, periodic = np.array([10e-6] * 3), np.array([True, True, False])
+    n, reach = 300, 3.5e-6
+    positions, radius, starts, n_cells, _ = _sorted_by_cell(
+        rng.uniform(0, 1, (n, 3)) * box, rng.uniform(0.3e-6, 0.5e-6, n), box, reach
+    )
+    pruning = neighbors.ListPruning(np.zeros(n, dtype=np.int8), radius, np.zeros((2, 2)), 0.0)
+    roomy = neighbors.build_neighbour_list(positions, radius, starts, n_cells, box, periodic, reach, pruning)
+    every = neighbors.build_neighbour_list(positions, radius, starts, n_cells, box, periodic, reach)
+    assert np.diff(every[0]).max() > 64 > np.diff(roomy[0]).max()  # rows of hits longer than the slack
+    tight = neighbors.NeighbourListBuilder()
+    tight._pairs_per_particle = 0.0  # a first guess of 64 slots a block
+    offsets, indices = tight.build(positions, radius, starts, n_cells, box, periodic, reach, pruning)
+    assert np.array_equal(offsets, roomy[0]) and np.array_equal(indices, roomy[1])
+    assert tight._out.shape[0] > 64
+
+
 def _random_packing(n, side, rng):
     """n random cells of mixed species in a cube of this side (m), x and y periodic, with their
     sorted neighbour list and the particle arrays the force pass reads."""
     box = np.array([side] * 3)
     periodic = np.array([True, True, False])
-    positions = rng.uniform(0, 1, (n, 3)) * box
-    radius = rng.uniform(0.4e-6, 0.68e-6, n)
-    positions, radius, offsets, indices, cutoff = _sorted_neighbour_list(positions, radius, box, periodic, 0.7e-6)
+    reach, travel = 0.7e-6, 0.3e-6
+    positions, radius, starts, n_cells, cutoff = _sorted_by_cell(
+        rng.uniform(0, 1, (n, 3)) * box, rng.uniform(0.4e-6, 0.68e-6, n), box, reach
+    )
     velocities = rng.normal(0, 1e-9, (n, 3))
     mass = 150.0 * 4 / 3 * np.pi * radius**3
     outer = 1.15 * radius
     binding = 30.0 * 4 / 3 * np.pi * (outer**3 - radius**3)
     species = (rng.random(n) < 0.4).astype(np.int8)
     adhesion_cutoff = np.array([[1.5e-6, 1.2e-6], [1.2e-6, 1.1e-6]])
-    pairs, acting = fk.drop_pairs_out_of_reach(offsets, indices, positions, radius, outer, species, adhesion_cutoff,
-                                               n, box, periodic, 0.7e-6, np.zeros(n, dtype=np.int64))
-    indices = indices[:pairs]
-    # the build counts the listed pairs within contact, or adhering within their adhesion range
-    rows = np.repeat(np.arange(n), np.diff(offsets))
-    partners = (indices & fk.PARTNER).astype(np.int64)
+    builder = neighbors.NeighbourListBuilder()
+    every = [a.copy() for a in builder.build(positions, radius, starts, n_cells, box, periodic, reach)]
+    pruning = neighbors.ListPruning(species, outer, adhesion_cutoff, travel)
+    offsets, indices = builder.build(positions, radius, starts, n_cells, box, periodic, reach, pruning)
+    # the pruned list is the full one, in its order, less the pairs that cannot act within the travel
+    rows = np.repeat(np.arange(n), np.diff(every[0]))
+    partners = every[1].astype(np.int64)
     delta = positions[rows] - positions[partners]
     delta[:, :2] -= box[:2] * np.round(delta[:, :2] / box[:2])  # x and y periodic
     d = np.linalg.norm(delta, axis=-1)
-    outer_sum = outer[rows] + outer[partners]
-    adhering = ((indices & fk.ADHERES) != 0) & (d > outer_sum) & (d < 2 * outer_sum)
-    assert 0 < acting == np.count_nonzero((d < radius[rows] + radius[partners]) | adhering) < pairs
-    return (box, periodic, positions, radius, offsets, indices, cutoff, velocities, mass, outer, binding, species,
-            adhesion_cutoff)
+    radius_sum, outer_sum = radius[rows] + radius[partners], outer[rows] + outer[partners]
+    adheres = d < adhesion_cutoff[species[rows], species[partners]]
+    stays = d < np.where(adheres, np.maximum(radius_sum, 2 * outer_sum), radius_sum) + travel
+    assert 0 < stays.sum() < stays.size
+    assert np.array_equal(offsets, np.concatenate([[0], np.cumsum(np.bincount(rows[stays], minlength=n))]))
+    assert np.array_equal(indices, (partners | np.where(adheres, pair_ranges.ADHERES, 0))[stays].astype(np.uint32))
+    # the build counts the listed pairs within contact, or adhering within their adhesion range
+    acting = (d < radius_sum) | (adheres & (d > outer_sum) & (d < 2 * outer_sum))
+    assert 0 < builder.acting_pairs == np.count_nonzero(acting) < indices.shape[0]
+    return (box, periodic, positions, radius, offsets, indices.copy(), cutoff, velocities, mass, outer, binding,
+            species, adhesion_cutoff)
 
 
 @pytest.mark.parametrize("skip_idle", [False, True])

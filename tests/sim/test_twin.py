@@ -4,7 +4,10 @@ import numba
 import numpy as np
 
 from porofilm.sim.kernels import forces as fk
-from porofilm.sim.kernels.neighbors import build_neighbour_list, cell_grid, cell_keys, cell_starts
+from porofilm.cpu import usable_threads
+from porofilm.sim.kernels.neighbors import (
+    ListPruning, NeighbourListBuilder, build_neighbour_list, cell_grid, cell_keys, cell_starts,
+)
 from porofilm.sim.kernels.permute import gather_particles
 from porofilm.sim.kernels.twin import for_kernel_threads, kernel_for
 
@@ -23,7 +26,7 @@ def test_for_kernel_threads_picks_the_twin_on_one_thread():
     assert kernel_for(fk.particle_forces, 3) is fk.particle_forces
 
 
-def test_the_list_pruning_and_the_re_sort_of_a_twin_equal_the_parallel_kernels(rng=np.random.default_rng(5)):
+def test_the_pruned_list_and_the_re_sort_of_a_twin_equal_the_parallel_kernels(rng=np.random.default_rng(5)):
     n, side = 2500, 12e-6
     box = np.array([side, side, side])
     periodic = np.array([True, True, False])
@@ -33,19 +36,23 @@ def test_the_list_pruning_and_the_re_sort_of_a_twin_equal_the_parallel_kernels(r
     keys = cell_keys(positions, n, sizes, n_cells)
     order = np.argsort(keys, kind="stable")
     positions, radius, keys = positions[order], radius[order], keys[order]
-    offsets, indices = build_neighbour_list(positions, radius, cell_starts(keys, int(np.prod(n_cells))), n_cells,
-                                            box, periodic, 0.7e-6)
-    outer = 1.2 * radius
+    starts = cell_starts(keys, int(np.prod(n_cells)))
+    every = build_neighbour_list(positions, radius, starts, n_cells, box, periodic, 0.7e-6)
     species = (rng.random(n) < 0.4).astype(np.int8)
-    cutoff = np.array([[1.5e-6, 1.2e-6], [1.2e-6, 0.0]])
+    pruning = ListPruning(species, 1.2 * radius, np.array([[1.5e-6, 1.2e-6], [1.2e-6, 0.0]]), 0.5e-6)
     results = []
-    for kernel in (fk.drop_pairs_out_of_reach, fk.drop_pairs_out_of_reach.one_thread):
-        o, i = offsets.copy(), indices.copy()
-        pairs, acting = kernel(o, i, positions, radius, outer, species, cutoff, n, box, periodic, 0.5e-6,
-                               np.zeros(n, dtype=np.int64))
-        results.append((o, i[:pairs], acting))
-    assert 0 < len(results[0][1]) < len(indices) and 0 < results[0][2] == results[1][2]
-    assert np.array_equal(results[0][0], results[1][0]) and np.array_equal(results[0][1], results[1][1])
+    before = numba.get_num_threads()
+    try:
+        # the one-thread twin, then the parallel scan in as many blocks as there are threads
+        for threads in sorted({1, usable_threads()}):
+            numba.set_num_threads(threads)
+            builder = NeighbourListBuilder()
+            offsets, indices = builder.build(positions, radius, starts, n_cells, box, periodic, 0.7e-6, pruning)
+            results.append((offsets.copy(), indices.copy(), builder.acting_pairs))
+    finally:
+        numba.set_num_threads(before)
+    assert 0 < len(results[0][1]) < len(every[1]) and 0 < results[0][2] == results[-1][2]
+    assert np.array_equal(results[0][0], results[-1][0]) and np.array_equal(results[0][1], results[-1][1])
 
     permutation = rng.permutation(n)
     arrays = [rng.random((n, 3)), rng.random((n, 3)), rng.random((n, 3)), rng.random((n, 2, 3)),

@@ -23,7 +23,7 @@ class Mechanics:
 
     The list holds pairs within r_i + r_j + reach, reach = interaction reach + Verlet skin, less
     those farther than a Verlet skin beyond where their contact and adhesion end
-    (``forces.drop_pairs_out_of_reach``: in a colony about half the pairs); where few of those act
+    (``neighbors.ListPruning``: in a colony about half the pairs); where few of those act
     at the build, the force pass tests each pair before computing it (``skip_idle_pairs``,
     ``forces.SKIP_IDLE_BELOW``; the same forces either way). It is rebuilt (and
     the particles re-sorted by cell) when asked, and whenever some particle moved more than half
@@ -65,7 +65,6 @@ class Mechanics:
         self.block_base = np.zeros(0, dtype=np.int64)
         self.binding = np.zeros(0)
         self.cells_bind_with_mass = False
-        self._kept = np.zeros(0, dtype=np.int64)
         self.skip_idle_pairs = False
         self.list_builder = neighbors.NeighbourListBuilder()
         self._kernel_threads = 1
@@ -117,17 +116,14 @@ class Mechanics:
             state.reorder(order)
             keys = keys[order]
         starts = neighbors.cell_starts(keys, int(np.prod(n_cells)))
-        offsets, indices = self.list_builder.build(
-            positions[:n], state.radius[:n], starts, n_cells, self.box, self.periodic, reach
+        pruning = neighbors.ListPruning(
+            state.species, state.outer_radius, self.adhesion_cutoff, self.scenario.mechanics.verlet_skin_m
         )
-        if self._kept.shape[0] < n:
-            self._kept = np.zeros(state.capacity, dtype=np.int64)
-        pairs, acting = kernel_for(force_kernels.drop_pairs_out_of_reach, self._kernel_threads)(
-            offsets, indices, positions, state.radius, state.outer_radius, state.species, self.adhesion_cutoff, n,
-            self.box, self.periodic, self.scenario.mechanics.verlet_skin_m, self._kept,
+        self.offsets, self.indices = self.list_builder.build(
+            positions[:n], state.radius[:n], starts, n_cells, self.box, self.periodic, reach, pruning
         )
-        self.offsets, self.indices = offsets, indices[:pairs]
-        self.skip_idle_pairs = acting < force_kernels.SKIP_IDLE_BELOW * pairs
+        acting = self.list_builder.acting_pairs
+        self.skip_idle_pairs = acting < force_kernels.SKIP_IDLE_BELOW * self.indices.shape[0]
         if self.binding.shape[0] < n:
             self.binding = np.zeros(state.capacity)
         binding_masses = kernel_for(force_kernels.binding_masses, self._kernel_threads)

@@ -12,27 +12,8 @@ import numpy as np
 from numba import njit, prange
 
 from porofilm.sim.kernels.neighbors import minimum_image
+from porofilm.sim.kernels.pair_ranges import ADHERES, PARTNER, adhesion_end, may_act
 from porofilm.sim.kernels.twin import parallel_kernel
-
-ADHERES = np.uint32(1 << 31)
-"""Bit of a listed partner index: the pair was within its adhesion cutoff at the list build."""
-PARTNER = np.uint32((1 << 31) - 1)
-"""Mask of a listed partner index that leaves the particle row."""
-
-
-@njit(cache=True, inline="always")
-def adhesion_end(outer_sum):
-    """Where EPS adhesion ends (m): NUFEB's fix epsadh binds a listed pair for
-    R_i + R_j < d < 2 (R_i + R_j), ``outer_sum`` R_i + R_j (m; a cell and a scaffold sphere alike)."""
-    return 2.0 * outer_sum
-
-
-@njit(cache=True, inline="always")
-def interaction_end(radius_sum, outer_sum):
-    """The distance (m) beyond which a pair feels neither contact (d < r_i + r_j,
-    ``radius_sum``) nor adhesion (:func:`adhesion_end` of ``outer_sum`` R_i + R_j)."""
-    return max(radius_sum, adhesion_end(outer_sum))
-
 
 @njit(cache=True, inline="always")
 def adhesion_mass(species, mass, eps_mass, i):
@@ -138,33 +119,14 @@ def _add_wall_forces(
     return fx, fy, fz
 
 
-_SURELY = 1e-9
-"""Relative margin on squared distances that no rounding of :func:`_may_act`'s tests exceeds."""
-
 SKIP_IDLE_BELOW = 0.2
-"""Share of a build's listed pairs acting (:func:`_may_act`, counted by
-:func:`drop_pairs_out_of_reach`) below which the force pass tests each pair before computing its
-force. The list keeps every pair that may come within reach before the next build, a Verlet skin
+"""Share of a build's listed pairs acting (``pair_ranges.may_act``, counted by the list build in
+``neighbors``) below which the force pass tests each pair before computing its force. The list keeps every pair that may come within reach before the next build, a Verlet skin
 (0.5 um) ahead, so in a loose colony most listed pairs act on no step: 11-13 % act in the
 unconfined paper-box colony, and the test saves their square root, division, partner loads and
 scatter (force pass 1.26-1.33x, docs/performance.md). Where the colony is compressed (30-40 %
 in contact late in a membrane run) the branch mispredicts more than it saves (0.85-0.90x); the
 measured crossover lies between 21 % (1.04x) and 25.5 % (0.97x)."""
-
-
-@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
-def _may_act(dsq, radius_sum, outer_sum, adheres):
-    """Whether a pair at squared distance ``dsq`` (m^2) may feel contact (d < r_i + r_j,
-    ``radius_sum``) or, if it ``adheres``, adhesion (R_i + R_j < d < 2 (R_i + R_j), ``outer_sum``
-    R_i + R_j): false only where :func:`_pair_force` is surely 0 (outside both ranges by more
-    than the relative margin :data:`_SURELY` on d^2). A NaN distance may act, so that it reaches
-    the forces. Evaluated without a branch.
-
-    A pair it rejects would add exactly 0 (:func:`_pair_force`), so skipping it changes no bit."""
-    shell = outer_sum * outer_sum
-    touching = not (dsq > radius_sum * radius_sum * (1.0 + _SURELY))
-    in_band = not (dsq < shell * (1.0 - _SURELY)) and not (dsq > 4.0 * shell * (1.0 + _SURELY))
-    return touching | (adheres & in_band)
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -179,7 +141,7 @@ def _pair_force(
     Both laws are scaled by 1 / d and brought over the one denominator (m_i + m_j) d^2, so that
     a pair costs one square root and one division; they share the factor d (m_i + m_j), and the
     law is selected by comparing d itself (no squared thresholds). ``adheres``: the pair is one
-    of the adhesion list's (:func:`drop_pairs_out_of_reach`).
+    of the adhesion list's (marked at the list build, ``pair_ranges.ADHERES``).
     """
     d = math.sqrt(dsq)
     # (v_i - v_j) . (x_i - x_j) = v_n d
@@ -204,7 +166,7 @@ def _row_forces(
 ):
     """(fx, fy, fz) N plus, in row order, the pair forces on i over its row of the list, adding
     -F to ``buffer[j]``; the minimum image only on the axes flagged ``wrap_x`` / ``wrap_y``; with
-    ``skip_idle``, only for the pairs that :func:`_may_act` (the same bits either way)."""
+    ``skip_idle``, only for the pairs that ``pair_ranges.may_act`` (the same bits either way)."""
     # unsigned q and j: no negative-index wraparound code in the hottest loop (1.2x)
     for q in range(np.uint64(offsets[i]), np.uint64(offsets[i + 1])):
         listed = indices[q]
@@ -216,7 +178,7 @@ def _row_forces(
         dsq = dx * dx + dy * dy + dz * dz
         radsum = ri + radius[j]
         outer_sum = outer_i + outer_radius[j]
-        if not skip_idle or _may_act(dsq, radsum, outer_sum, adheres):
+        if not skip_idle or may_act(dsq, radsum, outer_sum, adheres):
             gx, gy, gz = _pair_force(
                 dx, dy, dz, dsq, radsum, outer_sum, vxi, vyi, vzi, mi, ei, j, adheres, velocities, mass, binding,
                 contact_stiffness, contact_damping, adhesion_stiffness,
@@ -228,58 +190,6 @@ def _row_forces(
             buffer[j, 1] -= gy
             buffer[j, 2] -= gz
     return fx, fy, fz
-
-
-@parallel_kernel(error_model="numpy")
-def drop_pairs_out_of_reach(offsets, indices, positions, radius, outer_radius, species, adhesion_cutoff, count, box,
-                            periodic, travel, kept):
-    """Mark the adhesion pairs of the half list ``offsets`` (count+1,) / ``indices`` and remove
-    the pairs that :func:`_pair_force` leaves at zero until their distance has shrunk by more
-    than ``travel`` (m). Rows keep their order; ``kept`` (count,) int64 is scratch. Returns
-    (pairs left, in indices[:pairs], pairs among them that :func:`_may_act` now).
-
-    A pair adheres until the next build when its centres are closer than
-    ``adhesion_cutoff[species_i, species_j]`` (2, 2) m now, at the build: NUFEB's fix epsadh
-    takes its pairs from a neighbour list with that cutoff per type pair and keeps them, however
-    far they move, until the list is rebuilt, and a pair that comes closer in between waits for
-    the next build. Such pairs get the :data:`ADHERES` bit and are kept while they are within
-    :func:`interaction_end` plus ``travel``; the others only while contact is within
-    ``travel``. With ``travel`` the Verlet skin, no pair dropped can interact before the list
-    is rebuilt (no particle moves half the skin in between), and radii change only where it is
-    rebuilt, so the forces are those of the full list with its adhesion pairs marked.
-    """
-    acting = 0
-    for i in prange(count):
-        first = offsets[i]
-        written = first
-        xi = positions[i, 0]
-        yi = positions[i, 1]
-        zi = positions[i, 2]
-        for q in range(first, offsets[i + 1]):
-            j = indices[q]
-            dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
-            dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
-            dz = zi - positions[j, 2]
-            dsq = dx * dx + dy * dy + dz * dz
-            radius_sum = radius[i] + radius[j]
-            outer_sum = outer_radius[i] + outer_radius[j]
-            cutoff = adhesion_cutoff[species[i], species[j]]
-            adheres = dsq < cutoff * cutoff
-            end = interaction_end(radius_sum, outer_sum) if adheres else radius_sum
-            reach = (end + travel) * (1.0 + 1e-9)
-            indices[written] = j | ADHERES if adheres else j
-            written += dsq < reach * reach
-            acting += np.int64(_may_act(dsq, radius_sum, outer_sum, adheres))
-        kept[i] = written - first
-    total = 0
-    for i in range(count):
-        first = offsets[i]
-        offsets[i] = total
-        for q in range(kept[i]):
-            indices[total + q] = indices[first + q]
-        total += kept[i]
-    offsets[count] = total
-    return total, acting
 
 
 MIN_BLOCK_ROWS = 2048
@@ -419,18 +329,17 @@ def particle_forces(
     Contact (LAMMPS gran/hooke, normal part): for overlap delta = r_i + r_j - d > 0,
     F_i = (k_n delta - m_eff gamma_n v_n) n_ij, m_eff = m_i m_j / (m_i + m_j),
     v_n = (v_i - v_j) . n_ij, n_ij the unit vector from j to i.
-    Adhesion (NUFEB fix epsadh, flag 1): for the pairs marked :data:`ADHERES` at the build
-    (:func:`drop_pairs_out_of_reach`), when R_i + R_j < d < 2 (R_i + R_j),
-    F_i = -(e_i + e_j) k_e (d - R_i - R_j) n_ij, with e the binding EPS mass ``binding``
+    Adhesion (NUFEB fix epsadh, flag 1): for the pairs marked ``pair_ranges.ADHERES`` at the
+    build, when R_i + R_j < d < 2 (R_i + R_j), F_i = -(e_i + e_j) k_e (d - R_i - R_j) n_ij, with e the binding EPS mass ``binding``
     (count,) kg from :func:`binding_masses`.
     Units: k_n N/m, gamma_n 1/s, k_e 1/s^2.
     For a pair that is computed, both laws are evaluated and the one that applies is selected
     without a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at
     most one does). With ``skip_idle`` (:data:`SKIP_IDLE_BELOW`) a pair is computed only where
-    :func:`_may_act`; otherwise every listed pair is, the pairs out of reach adding exactly 0.
-    A particle farther than
-    ``list_cutoff`` from both ends of a periodic axis skips the minimum image on it: any partner
-    it interacts with is then closer than half the box on that axis.
+    ``pair_ranges.may_act``; otherwise every listed pair is, the pairs out of reach adding
+    exactly 0. A particle farther than ``list_cutoff`` from both ends of a periodic axis skips
+    the minimum image on it: any partner it interacts with is then closer than half the box on
+    that axis.
     Per particle, drag F = -drag v (LAMMPS fix viscous, kg/s) and, near a wall,
     :func:`_add_wall_forces` (walls at z = 0 and z = box[2], k_w N/m, gamma_w 1/s, k_t N/m,
     friction coefficient, dt s and reach m for the shear history, anchoring k_anc 1/s^2),

@@ -2,19 +2,22 @@
 
 Axes x and y may be periodic (minimum image); z is always bounded by walls. A pair (i, j) is
 listed when its centre distance is below ``radius[i] + radius[j] + reach`` where ``reach`` is
-the interaction skin plus the Verlet skin (m). Particles are expected sorted by cell so that each
-cell's particles are contiguous; :func:`cell_keys` gives the key to sort by, :func:`cell_grid`
-the cells.
+the interaction skin plus the Verlet skin (m), and, in a build with :class:`ListPruning`, when
+it may act before the next build. Particles are expected sorted by cell so that each cell's
+particles are contiguous; :func:`cell_keys` gives the key to sort by, :func:`cell_grid` the
+cells.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numba
 import numpy as np
 from numba import njit, prange
 
+from porofilm.sim.kernels.pair_ranges import ADHERES, may_act, stays_listed
 from porofilm.sim.kernels.twin import for_kernel_threads, parallel_kernel
 
 
@@ -110,6 +113,33 @@ def _scan_range(first, stop, xi, yi, zi, ri, positions, radius, box, periodic_x,
 
 
 @njit(cache=True, inline="always")
+def _pruned_row(i, first, stop, positions, radius, outer_radius, species, adhesion_cutoff, box, periodic, travel, out):
+    """Keep, in order, the partners j in ``out[first:stop]`` of particle i that
+    ``pair_ranges.stays_listed`` within ``travel`` (m), each with the ``pair_ranges.ADHERES``
+    bit where the pair is within ``adhesion_cutoff[species_i, species_j]`` (m) now; returns (one
+    past the last kept slot, how many of the row's pairs ``pair_ranges.may_act`` now)."""
+    written = first
+    acting = 0
+    xi = positions[i, 0]
+    yi = positions[i, 1]
+    zi = positions[i, 2]
+    for q in range(first, stop):
+        j = out[q]
+        dx = minimum_image(xi - positions[j, 0], box[0], periodic[0])
+        dy = minimum_image(yi - positions[j, 1], box[1], periodic[1])
+        dz = zi - positions[j, 2]
+        dsq = dx * dx + dy * dy + dz * dz
+        radius_sum = radius[i] + radius[j]
+        outer_sum = outer_radius[i] + outer_radius[j]
+        cutoff = adhesion_cutoff[species[i], species[j]]
+        adheres = dsq < cutoff * cutoff
+        out[written] = j | ADHERES if adheres else j
+        written += stays_listed(dsq, radius_sum, outer_sum, adheres, travel)
+        acting += np.int64(may_act(dsq, radius_sum, outer_sum, adheres))
+    return written, acting
+
+
+@njit(cache=True, inline="always")
 def _gap(offset, below, above):
     """Distance (m) from a particle to the neighbour column at this offset along one axis, given
     its distances to its own column's lower and upper edges; 0 for the own column, or where
@@ -122,8 +152,11 @@ def _gap(offset, below, above):
 
 
 @parallel_kernel()
-def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, out, capacity, fills):
-    """For every particle i, the j > i within radius_i + radius_j + reach, column by column.
+def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts, out, capacity, fills, prune,
+                outer_radius, species, adhesion_cutoff, travel, acting):
+    """For every particle i, the j > i within radius_i + radius_j + reach, column by column;
+    with ``prune``, only those of them that stay listed (:func:`_pruned_row`), ``acting[t]``
+    getting how many of block t's pairs may act now.
 
     Each (x, y) column's neighbour columns that come after it in the sort (the others hold only
     j < i) are found once. For particle i, a neighbour column at distance rho in x-y can hold
@@ -131,7 +164,8 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
     are the z cells that range covers, one contiguous range of the sort. Thread block t of
     T = len(fills) takes the t-th run of columns and writes its rows in order to
     out[t capacity:(t+1) capacity] (the last slot of each block is slack); ``fills[t]`` gets
-    the number of hits it found, more than capacity - 1 if its block overflowed. Columns away
+    the number of pairs it kept, more than capacity - 1 if its block overflowed (a row is
+    pruned right after its scan, so a block needs room for its kept pairs and one row's hits). Columns away
     from a periodic edge skip the minimum image: their candidates are at most two columns
     (<= L/2 once there are 4 columns) away, or out of reach either way when there are 3.
     """
@@ -156,6 +190,7 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
         first_slot = t * capacity
         last_slot = first_slot + capacity - 1
         fill = first_slot
+        block_acting = 0
         neighbour_bases = np.empty(9, dtype=np.int64)
         offset_x = np.empty(9, dtype=np.int64)
         offset_y = np.empty(9, dtype=np.int64)
@@ -206,9 +241,15 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
                 for m in range(n_neighbours):
                     found = _scan_range(range_first[m], range_stop[m], xi, yi, zi, ri, positions, radius, box,
                                         wrap_x, wrap_y, out, found, last_slot)
+                # past the last slot the row's hits were not all stored: the block is run again
+                if prune and found <= last_slot:
+                    found, row_acting = _pruned_row(i, fill, found, positions, radius, outer_radius, species,
+                                                    adhesion_cutoff, box, periodic, travel, out)
+                    block_acting += row_acting
                 counts[i] = found - fill
                 fill = found
         fills[t] = fill - first_slot
+        acting[t] = block_acting
 
 
 @njit(cache=True)
@@ -244,6 +285,29 @@ def fill_in_blocks(fill, reserve, blocks: int, expected_rows: float) -> tuple[in
         capacity = int(1.25 * widest_block) + 64
 
 
+@dataclass(frozen=True)
+class ListPruning:
+    """What a build needs to mark the adhesion pairs and keep only the pairs that may act before
+    the next build (``pair_ranges.stays_listed``).
+
+    ``species`` (>= count,) int8 (HET 0, EPS 1); ``outer_radius`` (>= count,) m; a pair adheres
+    until the next build when its centres are closer than ``adhesion_cutoff[species_i,
+    species_j]`` ((2, 2) m) at the build: NUFEB's fix epsadh takes its pairs from a neighbour
+    list with that cutoff per type pair and keeps them, however far they move, until the list is
+    rebuilt, and a pair that comes closer in between waits for the next build. ``travel`` (m):
+    how much closer a pair may come before the next build (the Verlet skin: no particle moves
+    half of it in between).
+    """
+
+    species: np.ndarray
+    outer_radius: np.ndarray
+    adhesion_cutoff: np.ndarray
+    travel: float
+
+
+_NO_PRUNING = (np.zeros(0, dtype=np.int8), np.zeros((2, 2)), 0.0)
+
+
 class NeighbourListBuilder:
     """Builds half neighbour lists in CSR form into buffers it keeps from build to build.
 
@@ -251,6 +315,7 @@ class NeighbourListBuilder:
     into its final array, each thread block into its own stretch, and the stretches are then
     closed up: no per-particle table, and at 10^6 particles no fresh 100 MB to page in per build.
     The arrays returned by :meth:`build` are views of the buffers, valid until the next build.
+    After a pruned build, ``acting_pairs`` holds how many of its pairs ``pair_ranges.may_act``.
     """
 
     def __init__(self):
@@ -258,10 +323,12 @@ class NeighbourListBuilder:
         self._counts = np.zeros(0, dtype=np.int64)
         self._offsets = np.zeros(1, dtype=np.int64)
         self._pairs_per_particle = 16.0
+        self.acting_pairs = 0
 
-    def build(self, positions, radius, starts, n_cells, box, periodic, reach):
+    def build(self, positions, radius, starts, n_cells, box, periodic, reach, pruning: ListPruning | None = None):
         """(offsets (count+1,) int64, indices (n_pairs,) uint32) for pairs within
-        r_i + r_j + reach (m).
+        r_i + r_j + reach (m); with ``pruning``, only those that stay listed, adhesion pairs
+        marked with ``pair_ranges.ADHERES``.
 
         positions (count, 3) m sorted by cell; radius (count,) m; starts from
         :func:`cell_starts`; n_cells (3,) int64 from :func:`cell_grid` (or coarser); box (3,) m;
@@ -274,15 +341,24 @@ class NeighbourListBuilder:
             self._counts = np.zeros(2 * count, dtype=np.int64)
             self._offsets = np.zeros(2 * count + 1, dtype=np.int64)
         counts = self._counts[:count]
+        if pruning is None:
+            outer_radius, (species, adhesion_cutoff, travel) = radius, _NO_PRUNING
+        else:
+            outer_radius, species = pruning.outer_radius, pruning.species
+            adhesion_cutoff, travel = pruning.adhesion_cutoff, pruning.travel
+        acting = np.zeros(numba.get_num_threads(), dtype=np.int64)
+
         def reserve(rows):
             if self._out.shape[0] < rows:
                 self._out = np.empty(rows, dtype=np.uint32)
 
         def fill(capacity, fills):
             for_kernel_threads(_scan_pairs)(positions, radius, starts, n_cells, box, periodic, reach, counts,
-                                            self._out, capacity, fills)
+                                            self._out, capacity, fills, pruning is not None, outer_radius, species,
+                                            adhesion_cutoff, travel, acting)
 
-        capacity, fills = fill_in_blocks(fill, reserve, numba.get_num_threads(), self._pairs_per_particle * count)
+        capacity, fills = fill_in_blocks(fill, reserve, acting.shape[0], self._pairs_per_particle * count)
+        self.acting_pairs = int(acting.sum())
         total = close_block_gaps(self._out, capacity, fills, 1)
         self._pairs_per_particle = max(total / max(count, 1), 1.0)
         offsets = self._offsets[: count + 1]
@@ -291,7 +367,7 @@ class NeighbourListBuilder:
         return offsets, self._out[:total]
 
 
-def build_neighbour_list(positions, radius, starts, n_cells, box, periodic, reach):
+def build_neighbour_list(positions, radius, starts, n_cells, box, periodic, reach, pruning=None):
     """:meth:`NeighbourListBuilder.build` once, into arrays of its own."""
-    offsets, indices = NeighbourListBuilder().build(positions, radius, starts, n_cells, box, periodic, reach)
+    offsets, indices = NeighbourListBuilder().build(positions, radius, starts, n_cells, box, periodic, reach, pruning)
     return offsets.copy(), indices.copy()

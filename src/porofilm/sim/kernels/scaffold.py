@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit, prange
 
 from porofilm.geometry.kernels import CODE_GRID, analytic_sdf_and_gradient, sdf_and_gradient
-from porofilm.sim.kernels.forces import adhesion_end
+from porofilm.sim.kernels.pair_ranges import adhesion_end
 from porofilm.sim.kernels.twin import parallel_kernel
 
 
@@ -280,7 +280,7 @@ def lattice_candidates(
     holes) cost nothing; ``slab`` (2,) m the z range holding every occupied point's sphere; x and y
     wrap where ``periodic``. A point closer than the particle's ``adhesion_cutoff[species]`` (m)
     adheres to it until the next build, as a pair of NUFEB's epsadh list does
-    (``forces.drop_pairs_out_of_reach``); a point is kept when it adheres or lies within contact
+    (``neighbors.ListPruning``); a point is kept when it adheres or lies within contact
     reach r + r_s plus ``margin`` (m): with ``margin`` the Verlet skin, a point left out cannot
     touch the particle before the next build, since radii change only where there is one and no
     particle moves half the skin in between.
