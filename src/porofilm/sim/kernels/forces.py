@@ -292,27 +292,29 @@ def _block_forces(
 
 @njit(cache=True)
 def _gather_spill(c, forces, spill, count, block_rows, block_high, block_base):
-    """Rows of block c >= 1 of :func:`particle_forces`: what block 0 wrote to ``forces`` plus
-    the stretches of blocks 1..c that reach them, in block order."""
+    """Rows of block c >= 1 of :func:`particle_forces`: what block 0 wrote to ``forces`` (0
+    where it wrote nothing) plus the stretches of blocks 1..c that reach them, in block order.
+
+    Each stretch reaches one run of the block's rows, from its first on, and is added over that
+    run in a loop over flat views, which vectorizes: each row gets the same additions in the
+    same order as a loop over rows adding every block that reaches it, which cost 3.5-10.5 ns
+    per particle (docs/performance.md)."""
     first = c * block_rows
-    lowest = max(1, _first_block_reaching(block_high, c, first))
-    for i in range(first, min(count, first + block_rows)):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        if i < block_high[0]:
-            fx = forces[i, 0]
-            fy = forces[i, 1]
-            fz = forces[i, 2]
-        for source in range(lowest, c + 1):
-            if i < block_high[source]:
-                k = block_base[source] - source * block_rows + i
-                fx += spill[k, 0]
-                fy += spill[k, 1]
-                fz += spill[k, 2]
-        forces[i, 0] = fx
-        forces[i, 1] = fy
-        forces[i, 2] = fz
+    stop = min(count, first + block_rows)
+    flat_forces = forces.reshape(-1)
+    flat_spill = spill.reshape(-1)
+    unreached = flat_forces[3 * max(first, min(block_high[0], stop)):3 * stop]
+    for k in range(unreached.shape[0]):
+        unreached[k] = 0.0
+    for source in range(max(1, _first_block_reaching(block_high, c, first)), c + 1):
+        end = min(stop, block_high[source])
+        if end <= first:
+            continue
+        start = block_base[source] - source * block_rows + first
+        target = flat_forces[3 * first:3 * end]
+        added = flat_spill[3 * start:3 * (start + end - first)]
+        for k in range(target.shape[0]):
+            target[k] += added[k]
 
 
 @parallel_kernel(error_model="numpy")
