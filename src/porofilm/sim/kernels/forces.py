@@ -121,10 +121,11 @@ def _add_wall_forces(
 
 SKIP_IDLE_BELOW = 0.2
 """Share of a build's listed pairs acting (``pair_ranges.may_act``, counted by the list build in
-``neighbors``) below which the force pass tests each pair before computing its force. The list keeps every pair that may come within reach before the next build, a Verlet skin
-(0.5 um) ahead, so in a loose colony most listed pairs act on no step: 11-13 % act in the
-unconfined paper-box colony, and the test saves their square root, division, partner loads and
-scatter (force pass 1.26-1.33x, docs/performance.md). Where the colony is compressed (30-40 %
+``neighbors``) below which the force pass tests each pair before computing its force. The list
+keeps every pair that may come within reach before the next build, a Verlet skin (0.5 um)
+ahead, so in a loose colony most listed pairs act on no step: 11-13 % act in the unconfined
+paper-box colony, and the test saves their square root, division, partner loads and scatter
+(force pass 1.26-1.33x, docs/performance.md). Where the colony is compressed (30-40 %
 in contact late in a membrane run) the branch mispredicts more than it saves (0.85-0.90x); the
 measured crossover lies between 21 % (1.04x) and 25.5 % (0.97x)."""
 
@@ -332,8 +333,8 @@ def particle_forces(
     F_i = (k_n delta - m_eff gamma_n v_n) n_ij, m_eff = m_i m_j / (m_i + m_j),
     v_n = (v_i - v_j) . n_ij, n_ij the unit vector from j to i.
     Adhesion (NUFEB fix epsadh, flag 1): for the pairs marked ``pair_ranges.ADHERES`` at the
-    build, when R_i + R_j < d < 2 (R_i + R_j), F_i = -(e_i + e_j) k_e (d - R_i - R_j) n_ij, with e the binding EPS mass ``binding``
-    (count,) kg from :func:`binding_masses`.
+    build, when R_i + R_j < d < 2 (R_i + R_j), F_i = -(e_i + e_j) k_e (d - R_i - R_j) n_ij, with
+    e the binding EPS mass ``binding`` (count,) kg from :func:`binding_masses`.
     Units: k_n N/m, gamma_n 1/s, k_e 1/s^2.
     For a pair that is computed, both laws are evaluated and the one that applies is selected
     without a branch (contact needs d < r_i + r_j <= R_i + R_j, adhesion d > R_i + R_j, so at

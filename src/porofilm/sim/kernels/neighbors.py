@@ -165,9 +165,9 @@ def _scan_pairs(positions, radius, starts, n_cells, box, periodic, reach, counts
     T = len(fills) takes the t-th run of columns and writes its rows in order to
     out[t capacity:(t+1) capacity] (the last slot of each block is slack); ``fills[t]`` gets
     the number of pairs it kept, more than capacity - 1 if its block overflowed (a row is
-    pruned right after its scan, so a block needs room for its kept pairs and one row's hits). Columns away
-    from a periodic edge skip the minimum image: their candidates are at most two columns
-    (<= L/2 once there are 4 columns) away, or out of reach either way when there are 3.
+    pruned right after its scan, so a block needs room for its kept pairs and one row's hits).
+    Columns away from a periodic edge skip the minimum image: their candidates are at most two
+    columns (<= L/2 once there are 4 columns) away, or out of reach either way when there are 3.
     """
     nx, ny, nz = n_cells[0], n_cells[1], n_cells[2]
     size_x = box[0] / nx
@@ -325,7 +325,9 @@ class NeighbourListBuilder:
         self._pairs_per_particle = 16.0
         self.acting_pairs = 0
 
-    def build(self, positions, radius, starts, n_cells, box, periodic, reach, pruning: ListPruning | None = None):
+    def build(
+        self, positions, radius, starts, n_cells, box, periodic, reach, pruning: ListPruning | None = None
+    ):
         """(offsets (count+1,) int64, indices (n_pairs,) uint32) for pairs within
         r_i + r_j + reach (m); with ``pruning``, only those that stay listed, adhesion pairs
         marked with ``pair_ranges.ADHERES``.
