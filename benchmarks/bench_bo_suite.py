@@ -15,10 +15,10 @@ SamplerSettings fields, or module constants of the GP and the warping listed in 
 Each finished run is appended to the ``--record`` JSON-lines file (problem, method, seed,
 evals, n_init, the noise-free value of every evaluated design, whether each was observed as
 the best so far, seconds per suggestion, the versions of the packages involved); runs found
-there are skipped, so an interrupted benchmark resumes. Seeds run outermost. ``--table-only`` prints the table of the record:
-per problem, the median over seeds of log10 simple regret after 10, 20 and 40 evaluations
-with its interquartile range, the rank of porofilm's default among the peers at each count,
-and the mean seconds per suggestion.
+there are skipped, so an interrupted benchmark resumes. Seeds run outermost. ``--table-only``
+prints the table of the record: per problem, the median over seeds of log10 simple regret
+after 10, 20 and 40 evaluations with its interquartile range, the rank of porofilm's default
+among the peers at each count, and the mean seconds per suggestion.
 
     python benchmarks/bench_bo_suite.py --half reporting --seeds 10 --record docs/results/bo-suite/runs.jsonl
     python benchmarks/bench_bo_suite.py --record docs/results/bo-suite/runs.jsonl --table-only

@@ -290,8 +290,9 @@ def lattice_candidates(
     blocks x capacity, 4) and their numbers into ``counts`` (count,) int64; ``fills[t]`` gets the
     block's total, more than capacity - 1 if it overflowed (then call again with more room).
     Each point is its centre (``points[:, :3]``, m, at the periodic image nearest the particle's
-    position then) and 1 where it adheres, else 0 (``points[:, 3]``). ``neighbors.close_block_gaps``
-    then joins the blocks: the lists do not depend on the number of blocks.
+    position then) and 1 where it adheres, else 0 (``points[:, 3]``).
+    ``neighbors.close_block_gaps`` then joins the blocks: the lists do not depend on the number
+    of blocks.
     """
     blocks = fills.shape[0]
     for t in prange(blocks):
